@@ -1,0 +1,189 @@
+"""The `tgt` command line: `tgt <command> [key=value ...]` with hydra overrides.
+
+Hydra stops here: each command's handler receives a plain, fully resolved dict and calls stage functions with
+plain typed parameters. Configs live in the top-level `configs/` folder, one primary config per command."""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import logging
+import sys
+from pathlib import Path
+
+from .errors import TgtError
+
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
+
+# name -> (handler "module:function", config name, one-line help, positional key or None)
+COMMANDS: dict[str, tuple[str, str, str, str | None]] = {
+    "synth": ("tgt_dataset.synth.stage:synth_command", "synth",
+              "make the embedded synthetic TED-like corpus (video poses, audio, words, MTurk CSV, pickles, truth)", None),
+    "tts": ("tgt_dataset.speech.stage:tts_command", "tts", "text to speech: a WAV and its per-word timings", None),
+    "ingest": ("tgt_dataset.ingest.stage:ingest_command", "ingest",
+               "turn a source (openpose, yoon, ted_gesture_type, kinect, bvh, h36m, word timings, synth) into a corpus", None),
+    "validate": ("tgt_dataset.validate:validate_command", "validate", "check any artifact and list every problem", "path"),
+    "laban": ("tgt_dataset.motion.stage:laban_command", "laban", "3D motion (Kinect CSV or corpus segment) to a Labanotation score", None),
+    "train lifter": ("tgt_dataset.lifting.stage:train_lifter_command", "train_lifter", "train the 2D-to-3D lifter on projected 3D motion", None),
+    "lift": ("tgt_dataset.lifting.stage:lift_command", "lift", "lift a corpus's 2D poses to 3D", None),
+    "eval lifter": ("tgt_dataset.lifting.stage:eval_lifter_command", "eval_lifter", "MPJPE / P-MPJPE of a lifter in mm", None),
+    "annotate export": ("annotation.stage:export_command", "annotate_export", "make an MTurk batch (HIT page + input CSV)", None),
+    "annotate import": ("annotation.stage:import_command", "annotate_import", "read MTurk results and filter workers", None),
+    "annotate aggregate": ("annotation.stage:aggregate_command", "annotate_aggregate",
+                           "consensus gestures (majority, Dawid-Skene) and agreement", None),
+    "qa annotations": ("annotation.qa:qa_annotations_command", "qa_annotations", "rerun recording of a segment's annotations", None),
+    "train classifier": ("training.stage:train_classifier_command", "train_classifier", "train the per-word gesture-type classifier", None),
+    "train word-selector": ("training.stage:train_word_selector_command", "train_word_selector", "train the imagistic word selector", None),
+    "predict classifier": ("training.stage:predict_command", "predict_classifier", "per-word gesture types for a text", None),
+    "eval classifier": ("training.stage:eval_classifier_command", "eval_classifier", "classifier metrics beside baselines and ablations", None),
+    "build-libraries": ("library_build.stage:build_libraries_command", "build_libraries", "build the imagistic, beat and no-gesture libraries", None),
+    "qa library": ("library_build.qa:qa_library_command", "qa_library", "rerun recording to browse a library", None),
+    "generate": ("library_build.generate_stage:generate_command", "generate", "text (or speech) to co-speech gestures", None),
+    "train fgd-ae": ("library_build.evaluation.stage:train_fgd_ae_command", "train_fgd_ae", "train the motion autoencoder for FGD", None),
+    "eval motion": ("library_build.evaluation.stage:eval_motion_command", "eval_motion", "GENEA-style numerical evaluation of gestures", None),
+    "release": ("tgt_dataset.release.stage:release_command", "release", "make an immutable versioned dataset release", None),
+    "release verify": ("tgt_dataset.release.stage:verify_command", "release_verify", "check a release's checksums", None),
+    "demo": ("tgt_dataset.demo:demo_command", "demo", "run the whole pipeline on the embedded synthetic corpus", None),
+}
+
+
+def available_commands() -> dict[str, tuple[str, str, str, str | None]]:
+    """Commands whose handler module is present in this checkout."""
+    out = {}
+    for name, spec in COMMANDS.items():
+        module = spec[0].split(":")[0]
+        try:
+            found = importlib.util.find_spec(module) is not None
+        except ModuleNotFoundError:
+            found = False
+        if found and (CONFIG_DIR / f"{spec[1]}.yaml").is_file():
+            out[name] = spec
+    return out
+
+
+def usage() -> str:
+    cmds = available_commands()
+    width = max(len(n) for n in cmds) if cmds else 10
+    lines = ["usage: tgt <command> [key=value ...] [--cfg job]", "",
+             "Every command shares a workspace: work=<dir> (default ./tgt-work). Overrides are hydra's key=value.",
+             "", "commands:"]
+    lines += [f"  {n.ljust(width)}  {spec[2]}" for n, spec in cmds.items()]
+    lines += ["", "tgt <command> --help shows a command's options with their defaults."]
+    return "\n".join(lines)
+
+
+def split_argv(argv: list[str]) -> tuple[str, list[str], bool, bool]:
+    """-> (command, overrides, print_config, show_help)."""
+    words = []
+    for tok in argv:
+        if "=" in tok or tok.startswith("-"):
+            break
+        words.append(tok)
+    cmds = available_commands()
+    command = None
+    for n in (2, 1):
+        cand = " ".join(words[:n])
+        if len(words) >= n and cand in cmds:
+            command = cand
+            break
+    if command is None:
+        if not words:
+            raise TgtError("no command given; run `tgt --help` for the list")
+        known = COMMANDS.get(" ".join(words[:2])) or COMMANDS.get(words[0])
+        if known:
+            raise TgtError(f"command {' '.join(words[:2]) if COMMANDS.get(' '.join(words[:2])) else words[0]!r} "
+                           "is not available in this checkout yet")
+        raise TgtError(f"unknown command {' '.join(words)!r}; run `tgt --help` for the list")
+    rest = argv[len(command.split()):]
+    positional_key = cmds[command][3]
+    overrides, print_cfg, show_help = [], False, False
+    i = 0
+    while i < len(rest):
+        tok = rest[i]
+        if tok in ("-h", "--help"):
+            show_help = True
+        elif tok == "--cfg":
+            print_cfg = True
+            if i + 1 < len(rest) and rest[i + 1] in ("job", "all"):
+                i += 1
+        elif tok.startswith("-"):
+            raise TgtError(f"unknown option {tok!r}; overrides are key=value")
+        elif "=" in tok:
+            overrides.append(tok)
+        elif positional_key:
+            overrides.append(f"{positional_key}={tok}")
+        else:
+            raise TgtError(f"unexpected argument {tok!r}; overrides are key=value")
+        i += 1
+    return command, overrides, print_cfg, show_help
+
+
+def compose_config(config_name: str, overrides: list[str]) -> dict:
+    """Hydra compose -> plain dict (resolved; mandatory values checked)."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import OmegaConf
+
+    GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
+        cfg = compose(config_name=config_name, overrides=overrides)
+    return OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
+
+
+def run(argv: list[str]) -> int:
+    if not argv or argv[0] in ("-h", "--help", "help"):
+        print(usage())
+        return 0
+    command, overrides, print_cfg, show_help = split_argv(argv)
+    handler, config_name, help_line, _ = available_commands()[command]
+    if show_help or print_cfg:
+        from hydra import compose, initialize_config_dir
+        from hydra.core.global_hydra import GlobalHydra
+        from omegaconf import OmegaConf
+        GlobalHydra.instance().clear()
+        with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
+            cfg = compose(config_name=config_name, overrides=overrides)
+        if show_help:
+            print(f"tgt {command}: {help_line}\n\noptions (key: default):")
+        print(OmegaConf.to_yaml(cfg, resolve=not show_help), end="")
+        return 0
+    cfg = compose_config(config_name, overrides)
+    logging.basicConfig(level=getattr(logging, str(cfg.get("log_level", "INFO")).upper(), logging.INFO),
+                        format="%(levelname).1s %(name)s: %(message)s")
+    module, func = handler.split(":")
+    getattr(importlib.import_module(module), func)(cfg)
+    return 0
+
+
+def _one_line(e: BaseException) -> str:
+    text = str(e).strip() or type(e).__name__
+    lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+    return lines[0] if len(lines) == 1 else "; ".join(lines[:2])
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = sys.argv[1:] if argv is None else argv
+    try:
+        from hydra.errors import HydraException
+        from omegaconf.errors import OmegaConfBaseException
+    except ImportError:  # pragma: no cover
+        HydraException = OmegaConfBaseException = TgtError
+    try:
+        code = run(argv)
+    except TgtError as e:
+        print(f"tgt: error: {_one_line(e)}", file=sys.stderr)
+        code = 1
+    except (HydraException, OmegaConfBaseException) as e:
+        print(f"tgt: bad configuration: {_one_line(e)}", file=sys.stderr)
+        code = 2
+    except FileNotFoundError as e:
+        print(f"tgt: error: file not found: {e.filename or e}", file=sys.stderr)
+        code = 1
+    except KeyboardInterrupt:
+        print("tgt: interrupted", file=sys.stderr)
+        code = 130
+    sys.exit(code)
+
+
+if __name__ == "__main__":
+    main()
