@@ -1,0 +1,4 @@
+defaults:
+  - common
+  - _self_
+path: ???                               # a release folder (<work>/releases/<version>)

@@ -1,0 +1,1 @@
+"""GENEA-style numerical evaluation of gestures (algorithms.md §7) and the FGD motion autoencoder."""

@@ -1,0 +1,138 @@
+"""Numerical measures of motion, pure functions on (T, J, 3) float arrays in metres at `fps`.
+
+Follows the GENEA numerical-evaluation definitions (algorithms.md §7) with fps as a parameter (the public
+scripts hard-code 30 fps)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import argrelextrema
+
+from tgt_dataset.skeletons import CANONICAL
+
+ARM_BONES = {  # name -> (parent joint, child joint) on the canonical skeleton
+    "l_upper_arm": ("l_shoulder", "l_elbow"), "l_forearm": ("l_elbow", "l_wrist"),
+    "r_upper_arm": ("r_shoulder", "r_elbow"), "r_forearm": ("r_elbow", "r_wrist"),
+}
+SPEED_BINS = np.linspace(0.0, 3.0, 31)  # m/s; faster samples land in the last bin
+
+
+def _check(m: np.ndarray) -> np.ndarray:
+    m = np.asarray(m, dtype=np.float64)
+    if m.ndim != 3 or m.shape[-1] != 3:
+        raise ValueError(f"motion must be (frames, joints, 3), got {m.shape}")
+    return m
+
+
+def average_acceleration(motion: np.ndarray, fps: float) -> float:
+    """Mean L2 norm of the second difference × fps², over joints and frames (m/s²)."""
+    m = _check(motion)
+    if len(m) < 3:
+        return float("nan")
+    return float(np.nanmean(np.linalg.norm(np.diff(m, n=2, axis=0), axis=-1)) * fps ** 2)
+
+
+def average_jerk(motion: np.ndarray, fps: float) -> float:
+    """Mean L2 norm of the third difference × fps³ (m/s³)."""
+    m = _check(motion)
+    if len(m) < 4:
+        return float("nan")
+    return float(np.nanmean(np.linalg.norm(np.diff(m, n=3, axis=0), axis=-1)) * fps ** 3)
+
+
+def joint_speeds(motion: np.ndarray, fps: float) -> np.ndarray:
+    """(T-1, J) speed of every joint in m/s."""
+    m = _check(motion)
+    return np.linalg.norm(np.diff(m, axis=0), axis=-1) * fps
+
+
+def speed_histogram(motion: np.ndarray, fps: float, bins: np.ndarray = SPEED_BINS) -> np.ndarray:
+    """Normalised histogram of joint speeds (all joints pooled); the last bin takes everything faster."""
+    s = joint_speeds(motion, fps).ravel()
+    s = np.clip(s[np.isfinite(s)], bins[0], bins[-1] - 1e-9)
+    h, _ = np.histogram(s, bins=bins)
+    return h / max(h.sum(), 1)
+
+
+def hellinger(p: np.ndarray, q: np.ndarray) -> float:
+    """sqrt(1 - Σ sqrt(p q)) for two normalised histograms."""
+    p = np.asarray(p, float) / max(np.sum(p), 1e-12)
+    q = np.asarray(q, float) / max(np.sum(q), 1e-12)
+    return float(np.sqrt(max(0.0, 1.0 - np.sum(np.sqrt(p * q)))))
+
+
+def canonical_correlation(a: np.ndarray, b: np.ndarray) -> float:
+    """First canonical correlation between two motions of the same length (flattened joints as features).
+
+    Features are reduced by PCA to at most 8 components each first, so short clips stay well conditioned."""
+    from sklearn.cross_decomposition import CCA
+    from sklearn.decomposition import PCA
+
+    n = min(len(a), len(b))
+    x = np.nan_to_num(_check(a)[:n].reshape(n, -1))
+    y = np.nan_to_num(_check(b)[:n].reshape(n, -1))
+    if n < 10:
+        return float("nan")
+    k = int(min(8, n // 2, x.shape[1]))
+    x = PCA(k, random_state=0).fit_transform(x - x.mean(0))
+    y = PCA(k, random_state=0).fit_transform(y - y.mean(0))
+    xc, yc = CCA(n_components=1, max_iter=1000).fit(x, y).transform(x, y)
+    r = np.corrcoef(xc[:, 0], yc[:, 0])[0, 1]
+    return float(abs(r))
+
+
+def wrist_speed(motion: np.ndarray, fps: float) -> np.ndarray:
+    """(T,) mean speed of the two wrists (first sample copied from the second)."""
+    m = _check(motion)
+    idx = [CANONICAL.index("l_wrist"), CANONICAL.index("r_wrist")]
+    v = np.linalg.norm(np.diff(m[:, idx], axis=0), axis=-1).mean(axis=1) * fps
+    return np.concatenate([v[:1], v]) if len(v) else v
+
+
+def beat_align(motion: np.ndarray, fps: float, audio_onsets_s: np.ndarray, sigma: float = 0.3) -> float:
+    """Mean over audio onsets of exp(-d² / 2σ²), d = time to the nearest local minimum of wrist speed."""
+    onsets = np.asarray(audio_onsets_s, float)
+    if len(onsets) == 0:
+        return float("nan")
+    v = wrist_speed(motion, fps)
+    minima = argrelextrema(v, np.less, order=1)[0] / fps
+    if len(minima) == 0:
+        return 0.0
+    d = np.min(np.abs(onsets[:, None] - minima[None, :]), axis=1)
+    return float(np.mean(np.exp(-d ** 2 / (2 * sigma ** 2))))
+
+
+def diversity(motion: np.ndarray) -> float:
+    """Mean absolute deviation of every joint coordinate from the motion's mean pose (metres)."""
+    m = _check(motion)
+    return float(np.nanmean(np.abs(m - np.nanmean(m, axis=0, keepdims=True))))
+
+
+def arm_angular_velocity(motion: np.ndarray, fps: float) -> np.ndarray:
+    """(T-1, 4) angular speed (rad/s) of the four arm bones' directions."""
+    m = _check(motion)
+    out = []
+    for parent, child in ARM_BONES.values():
+        d = m[:, CANONICAL.index(child)] - m[:, CANONICAL.index(parent)]
+        d = d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-9)
+        cos = np.clip(np.sum(d[1:] * d[:-1], axis=-1), -1.0, 1.0)
+        out.append(np.arccos(cos) * fps)
+    return np.stack(out, axis=1)
+
+
+def frechet_distance(mu1, sigma1, mu2, sigma2) -> float:
+    """Fréchet distance between two Gaussians (the FID/FGD formula)."""
+    from scipy import linalg
+
+    diff = mu1 - mu2
+    covmean = linalg.sqrtm(sigma1 @ sigma2)
+    if not np.isfinite(covmean).all():
+        eps = np.eye(len(sigma1)) * 1e-6
+        covmean = linalg.sqrtm((sigma1 + eps) @ (sigma2 + eps))
+    covmean = np.real(covmean)
+    return float(diff @ diff + np.trace(sigma1) + np.trace(sigma2) - 2 * np.trace(covmean))
+
+
+def gaussian_of(features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    f = np.asarray(features, float)
+    return f.mean(axis=0), np.cov(f, rowvar=False) + np.eye(f.shape[1]) * 1e-6

@@ -1,0 +1,85 @@
+import numpy as np
+import pytest
+
+from library_build.evaluation import metrics as M
+from library_build.evaluation.fgd import FGDConfig, FGDModel, train_autoencoder, windows
+from tgt_dataset.skeletons import CANONICAL
+
+
+def still(n=100):
+    base = np.zeros((13, 3))
+    base[:, 0] = np.linspace(-0.2, 0.2, 13)
+    base[:, 1] = np.linspace(0, 0.6, 13)
+    return np.repeat(base[None], n, axis=0)
+
+
+def test_acceleration_and_jerk_of_known_motion():
+    fps = 25.0
+    t = np.arange(100) / fps
+    m = still()
+    m[:, :, 0] += 0.5 * 2.0 * t[:, None] ** 2  # constant acceleration 2 m/s² along x
+    assert M.average_acceleration(m, fps) == pytest.approx(2.0, rel=1e-6)
+    assert M.average_jerk(m, fps) == pytest.approx(0.0, abs=1e-6)
+    # fps is a parameter, not a constant: the same frames at 50 fps accelerate 4x
+    assert M.average_acceleration(m, 2 * fps) == pytest.approx(8.0, rel=1e-6)
+
+
+def test_hellinger_bounds():
+    p = np.array([1, 0, 0.0])
+    assert M.hellinger(p, p) == pytest.approx(0.0)
+    assert M.hellinger(p, np.array([0, 1, 0.0])) == pytest.approx(1.0)
+    assert 0 < M.hellinger(p, np.array([0.5, 0.5, 0])) < 1
+
+
+def test_speed_histogram_sums_to_one():
+    m = still() + np.random.default_rng(0).normal(0, 0.01, size=(100, 13, 3))
+    h = M.speed_histogram(m, 25)
+    assert h.sum() == pytest.approx(1.0) and len(h) == len(M.SPEED_BINS) - 1
+
+
+def test_beat_align_rewards_speed_minima_at_onsets():
+    fps = 25
+    t = np.arange(250) / fps
+    m = still(250)
+    w = [CANONICAL.index("l_wrist"), CANONICAL.index("r_wrist")]
+    m[:, w, 1] += (0.1 * np.sin(2 * np.pi * 0.5 * t))[:, None]  # speed minima at the extremes: t = 0.5, 1.5, ...
+    on = np.array([2.5, 4.5, 6.5])
+    off = on + 0.5  # speed maxima (zero crossings)
+    assert M.beat_align(m, fps, on) > 0.95
+    assert M.beat_align(m, fps, on) > M.beat_align(m, fps, off)
+
+
+def test_arm_angular_velocity_of_rotating_arm():
+    fps = 25
+    m = still(50)
+    s, e = CANONICAL.index("l_shoulder"), CANONICAL.index("l_elbow")
+    ang = np.arange(50) * 0.1  # rad per frame
+    m[:, e] = m[:, s] + 0.3 * np.stack([np.cos(ang), np.sin(ang), np.zeros(50)], axis=1)
+    w = M.arm_angular_velocity(m, fps)
+    assert np.allclose(w[:, 0], 0.1 * fps, atol=1e-6)
+
+
+def test_cca_high_for_linear_copy_low_for_noise():
+    rng = np.random.default_rng(0)
+    a = np.cumsum(rng.normal(size=(200, 13, 3)), axis=0) * 0.01
+    assert M.canonical_correlation(a, 2 * a + 1) > 0.99
+    assert M.canonical_correlation(a, rng.normal(size=a.shape)) < M.canonical_correlation(a, a + rng.normal(0, 0.001, a.shape))
+
+
+def test_diversity_zero_for_still():
+    assert M.diversity(still()) == pytest.approx(0.0)
+
+
+def test_fgd_autoencoder_separates_distributions(tmp_path):
+    rng = np.random.default_rng(0)
+    t = np.arange(200)[:, None, None] / 25
+    smooth = [still(200) + 0.1 * np.sin(2 * np.pi * f * t + rng.uniform(0, 6, size=(1, 13, 3)))
+              for f in rng.uniform(0.3, 1.0, 12)]
+    cfg = FGDConfig(epochs=3, channels=16, latent=8)
+    model, losses = train_autoencoder(smooth[:8], cfg, progress=False)
+    assert len(losses) == 3 and losses[-1] < losses[0]
+    model.save(tmp_path)
+    model = FGDModel.load(tmp_path)
+    noisy = [m + rng.normal(0, 0.2, m.shape) for m in smooth[8:]]
+    assert model.fgd(smooth[:8], smooth[8:]) < model.fgd(smooth[:8], noisy)
+    assert windows(still(10), 32, 8).shape == (0, 32, 39)

@@ -1,0 +1,78 @@
+import pickle
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from tgt_dataset.errors import TgtError
+from tgt_dataset.release.build import build_release, verify_release
+from tgt_dataset.release.loader import GestureTypeDataset, collate_padded
+
+CITE = "@misc{x, title={t}}"
+
+
+def make(corpus, root, version="1.0.0"):
+    return build_release(version, corpus, root, {}, name="TGT test", license="mit", citation=CITE)
+
+
+def test_release_is_reproducible_and_verifiable(tiny_corpus, tmp_path):
+    a = make(tiny_corpus, tmp_path / "a")
+    b = make(tiny_corpus, tmp_path / "b")
+    assert (a / "checksums.sha256").read_text() == (b / "checksums.sha256").read_text()
+    assert verify_release(a) == []
+    with pytest.raises(TgtError, match="immutable"):
+        make(tiny_corpus, tmp_path / "a")
+    # corrupt one byte of a data file: verify must name it
+    f = next((a / "data").glob("train-*.parquet"))
+    data = bytearray(f.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    f.write_bytes(bytes(data))
+    problems = verify_release(a)
+    assert len(problems) == 1 and "checksum mismatch" in problems[0] and f.name in problems[0]
+    (a / "extra.txt").write_text("x")
+    assert any("not in checksums" in p for p in verify_release(a))
+
+
+def test_release_contents(tiny_corpus, tmp_path):
+    r = make(tiny_corpus, tmp_path / "rel")
+    card = (r / "README.md").read_text()
+    assert card.startswith("---\nlicense: mit") and "## Schema" in card and "## Citation" in card
+    assert "First release" in (r / "CHANGELOG.md").read_text()
+    with open(r / "ted_gesture_type.pickle", "rb") as f:
+        ted = pickle.load(f)
+    assert len(ted) == 9 and len(ted["gesture_id"]) == 9
+    assert ted["skeletons"][0].shape[1:] == (25, 3) and ted["remark"][1] == "big wall"
+    r2 = make(tiny_corpus, tmp_path / "rel", version="1.1.0")
+    assert "## 1.0.0" in (r2 / "CHANGELOG.md").read_text()
+    with pytest.raises(TgtError, match="X.Y.Z"):
+        make(tiny_corpus, tmp_path / "rel", version="v2")
+
+
+def test_release_loads_with_datasets_alone_in_fresh_process(tiny_corpus, tmp_path):
+    r = make(tiny_corpus, tmp_path / "rel")
+    code = (
+        "import sys, datasets\n"
+        f"ds = datasets.load_dataset({str(r)!r})\n"
+        "print(sorted(ds), ds['train'].features['gesture_type'].names, len(ds['train']))\n"
+        "x = ds['train'][1]\n"
+        "import numpy as np; print(np.asarray(x['pose_3d']).shape, x['remark'])\n"
+        "assert 'tgt_dataset' not in sys.modules\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300,
+                         env={"HF_DATASETS_OFFLINE": "1", "HF_HUB_OFFLINE": "1", "PATH": "/usr/bin:/bin",
+                              "HOME": str(tmp_path)})
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "['test', 'train', 'validation'] ['Beat', 'Imagistic', 'No-Gesture'] 3" in out.stdout
+    assert "(25, 13, 3) ['big', 'wall']" in out.stdout
+
+
+def test_torch_loader(tiny_corpus, tmp_path):
+    r = make(tiny_corpus, tmp_path / "rel")
+    ds = GestureTypeDataset(r, "train")
+    assert len(ds) == 3
+    item = ds[1]
+    assert item["pose"].shape == (25, 13, 3) and item["label"] == 1 and item["remark"] == ["big", "wall"]
+    batch = collate_padded([ds[0], ds[1]])
+    assert batch["pose"].shape[0] == 2 and batch["mask"].any()
+    np.testing.assert_array_equal(batch["label"].numpy(), [0, 1])

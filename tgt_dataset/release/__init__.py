@@ -1,0 +1,1 @@
+"""Versioned, immutable dataset releases (`tgt release`, `tgt release verify`)."""

@@ -1,0 +1,182 @@
+"""Build an immutable release: Hugging Face `datasets` parquet splits with typed features, a dataset card, a
+changelog, the TED Gesture-Type pickle, the libraries and models with their provenance, and a checksum
+manifest over every file."""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import re
+import shutil
+import uuid
+from pathlib import Path
+
+import numpy as np
+
+from ..artifacts import read_stage
+from ..corpus import Corpus, read_corpus
+from ..errors import TgtError
+from ..provenance import package_versions, sha256_file, sha256_input
+from ..records import GESTURE_TYPES
+from .ted_pickle import gesture_slice, to_ted_gesture_type, write_ted_gesture_type
+
+log = logging.getLogger(__name__)
+CHECKSUMS = "checksums.sha256"
+SPLITS = {"train": "train", "val": "validation", "validation": "validation", "test": "test"}
+VERSION_RE = re.compile(r"^\d+\.\d+\.\d+$")
+
+
+def features():
+    import datasets as hf
+
+    return hf.Features({
+        "gesture_id": hf.Value("string"), "segment_id": hf.Value("string"), "video_id": hf.Value("string"),
+        "speaker": hf.Value("string"), "gesture_type": hf.ClassLabel(names=GESTURE_TYPES),
+        "start": hf.Value("float32"), "end": hf.Value("float32"), "fps": hf.Value("float32"),
+        "text": hf.Value("string"),
+        "words": hf.List({"word": hf.Value("string"), "start": hf.Value("float32"), "end": hf.Value("float32")}),
+        "remark": hf.List(hf.Value("string")), "concept": hf.Value("string"),
+        "agreement": hf.Value("float32"), "source": hf.Value("string"),
+        "pose_3d": hf.Array3D(shape=(None, 13, 3), dtype="float32"),
+    })
+
+
+def gesture_rows(corpus: Corpus, stream: str = "3d") -> dict[str, list[dict]]:
+    """Rows per split: one row per gesture with its 3D motion (canonical, root-relative metres)."""
+    rows: dict[str, list[dict]] = {"train": [], "validation": [], "test": []}
+    counters: dict[str, int] = {}
+    for g in sorted(corpus.gestures(), key=lambda g: (g.segment, g.start)):
+        seg = corpus.segment(g.segment)
+        idx = counters.get(seg.id, 0)
+        counters[seg.id] = idx + 1
+        pose3d, fps = np.zeros((0, 13, 3), np.float32), 25.0
+        if corpus.has_poses(seg.id) and stream in corpus.streams(seg.id):
+            pose = corpus.pose(seg.id, stream)
+            pose3d, fps = gesture_slice(pose, seg.start, g.start, g.end), pose.fps
+        split = SPLITS.get(seg.split, "train")
+        rows[split].append({
+            "gesture_id": g.id or f"{seg.id}_{idx}", "segment_id": seg.id, "video_id": seg.video,
+            "speaker": seg.speaker, "gesture_type": GESTURE_TYPES.index(g.type),
+            "start": g.start, "end": g.end, "fps": fps, "text": seg.text,
+            "words": [{"word": w.text, "start": w.start, "end": w.end} for w in seg.words
+                      if w.end > g.start and w.start < g.end],
+            "remark": list(g.words), "concept": g.concept or "", "agreement": float(g.agreement),
+            "source": g.source, "pose_3d": np.nan_to_num(pose3d).astype(np.float32),
+        })
+    return rows
+
+
+def write_checksums(root: Path) -> None:
+    lines = [f"{sha256_file(p)}  {p.relative_to(root).as_posix()}" for p in sorted(root.rglob("*"))
+             if p.is_file() and p.name != CHECKSUMS]
+    (root / CHECKSUMS).write_text("\n".join(lines) + "\n")
+
+
+def verify_release(root) -> list[str]:
+    """Every mismatch: changed, missing or unlisted files (empty list when the release is intact)."""
+    root = Path(root)
+    manifest = root / CHECKSUMS
+    if not manifest.is_file():
+        return [f"{root}: no {CHECKSUMS} (not a tgt release)"]
+    listed, problems = {}, []
+    for i, line in enumerate(manifest.read_text().splitlines(), 1):
+        if not line.strip():
+            continue
+        parts = line.split("  ", 1)
+        if len(parts) != 2 or len(parts[0]) != 64:
+            problems.append(f"{manifest}: line {i}: expected '<sha256>  <path>', got {line[:60]!r}")
+            continue
+        listed[parts[1]] = parts[0]
+    for rel, digest in sorted(listed.items()):
+        f = root / rel
+        if not f.is_file():
+            problems.append(f"{f}: missing")
+        elif sha256_file(f) != digest:
+            problems.append(f"{f}: checksum mismatch")
+    for p in sorted(root.rglob("*")):
+        rel = p.relative_to(root).as_posix()
+        if p.is_file() and p.name != CHECKSUMS and rel not in listed:
+            problems.append(f"{p}: not in {CHECKSUMS}")
+    return problems
+
+
+def _copy_artifact(src: Path, dst: Path) -> dict:
+    shutil.copytree(src, dst, ignore=shutil.ignore_patterns("*.rrd", "__pycache__"))
+    stage = {}
+    if (src / "_stage.json").is_file():
+        stage = json.loads((src / "_stage.json").read_text())
+    return {"path": dst.name, "sha256": sha256_input(src), "stage": stage.get("stage", ""),
+            "git_commit": stage.get("git_commit", "")}
+
+
+def previous_versions(root: Path, version: str) -> list[dict]:
+    out = []
+    for d in sorted(root.glob("*/release.json")):
+        rec = json.loads(d.read_text())
+        if rec.get("version") != version:
+            out.append(rec)
+    return sorted(out, key=lambda r: tuple(int(x) for x in r["version"].split(".")))
+
+
+def build_release(version: str, corpus_dir, out_root, artifacts: dict[str, Path | None], *, name: str,
+                  license: str, citation: str, notes: str = "", config: dict | None = None) -> Path:
+    if not VERSION_RE.match(version):
+        raise TgtError(f"version {version!r} is not X.Y.Z (semantic versioning)")
+    out_root = Path(out_root)
+    target = out_root / version
+    if target.exists():
+        raise TgtError(f"{target} exists: releases are immutable; choose a new version")
+    corpus = read_corpus(corpus_dir)
+    import datasets as hf
+
+    out_root.mkdir(parents=True, exist_ok=True)
+    tmp = out_root / f".{version}.tmp-{uuid.uuid4().hex[:8]}"
+    tmp.mkdir()
+    try:
+        rows = gesture_rows(corpus)
+        feats = features()
+        counts = {}
+        for split, r in rows.items():
+            if not r:
+                continue
+            ds = hf.Dataset.from_list(r, features=feats)
+            (tmp / "data").mkdir(exist_ok=True)
+            ds.to_parquet(str(tmp / "data" / f"{split}-00000-of-00001.parquet"))
+            counts[split] = len(r)
+        if not counts:
+            raise TgtError(f"{corpus.path}: no gestures to release (annotate the corpus first)")
+        write_ted_gesture_type(tmp / "ted_gesture_type.pickle", to_ted_gesture_type(corpus))
+        included = {"corpus": _copy_artifact(corpus.path, tmp / "artifacts" / "corpus")}
+        for key, src in sorted(artifacts.items()):
+            if src and Path(src).is_dir():
+                included[key] = _copy_artifact(Path(src), tmp / "artifacts" / key)
+        stats = release_stats(corpus, rows)
+        record = {"version": version, "name": name, "license": license, "counts": counts, "stats": stats,
+                  "artifacts": included, "tgt_versions": package_versions(), "config": config or {}}
+        (tmp / "release.json").write_text(json.dumps(record, indent=2, sort_keys=True) + "\n")
+        prev = previous_versions(out_root, version)
+        from .card import changelog, dataset_card
+
+        (tmp / "README.md").write_text(dataset_card(record, citation, notes))
+        (tmp / "CHANGELOG.md").write_text(changelog(record, prev))
+        write_checksums(tmp)
+        os.replace(tmp, target)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return target
+
+
+def release_stats(corpus: Corpus, rows: dict[str, list[dict]]) -> dict:
+    all_rows = [r for rs in rows.values() for r in rs]
+    types = [GESTURE_TYPES[r["gesture_type"]] for r in all_rows]
+    dur = np.array([r["end"] - r["start"] for r in all_rows]) if all_rows else np.zeros(1)
+    return {
+        "segments": len(corpus), "videos": int(corpus.segments_df["video"].nunique()),
+        "speakers": int(corpus.segments_df["speaker"].nunique()), "gestures": len(all_rows),
+        "types": {t: types.count(t) for t in GESTURE_TYPES},
+        "gesture_seconds_mean": round(float(dur.mean()), 3), "gesture_seconds_median": round(float(np.median(dur)), 3),
+        "representative_words": int(sum(len(r["remark"]) for r in all_rows)),
+        "frames": int(sum(len(r["pose_3d"]) for r in all_rows)),
+    }
