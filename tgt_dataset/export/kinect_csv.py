@@ -1,0 +1,41 @@
+"""Canonical 3D -> Kinect v2 joint CSV (algorithms.md §1.4), the input of Microsoft's LabanEditor."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..skeletons import _KINECT_TO_CANONICAL, CANONICAL, canonical_to_kinect, get_skeleton
+
+# Kinect joints we derive rather than observe (hands from the forearm, neck between spineShoulder and head).
+_DERIVED = ("handL", "handR", "handTipL", "handTipR", "thumbL", "thumbR", "neck")
+
+
+def kinect_states(positions: np.ndarray, filled: np.ndarray | None) -> np.ndarray:
+    """(T, 25) tracking states: 2 tracked, 1 inferred (filled or derived), 0 not tracked."""
+    kin = get_skeleton("kinect_v2")
+    k = canonical_to_kinect(np.asarray(positions, np.float32))
+    state = np.where(np.isnan(k).any(-1), 0, 2).astype(int)
+    if filled is not None:
+        for canon, (kname,) in _KINECT_TO_CANONICAL.items():
+            j = kin.index(kname)
+            state[:, j] = np.where(filled[:, CANONICAL.index(canon)] & (state[:, j] > 0), 1, state[:, j])
+    for name in _DERIVED:
+        j = kin.index(name)
+        state[:, j] = np.minimum(state[:, j], 1)
+    return state
+
+
+def kinect_csv_text(positions: np.ndarray, fps: float, filled: np.ndarray | None = None,
+                    start_ms: float = 0.0) -> str:
+    """Rows `timestamp_ms, 25 × (x, y, z, state),` with the trailing comma Kinect tools write.
+    Missing joints are written as 0 with state 0."""
+    k = np.nan_to_num(canonical_to_kinect(np.asarray(positions, np.float32)))
+    state = kinect_states(positions, filled)
+    lines = []
+    for f in range(len(k)):
+        parts = [f"{start_ms + 1000.0 * f / fps:.3f}"]
+        for j in range(25):
+            x, y, z = k[f, j]
+            parts += [f"{x:.6f}", f"{y:.6f}", f"{z:.6f}", str(state[f, j])]
+        lines.append(",".join(parts) + ",")
+    return "\n".join(lines) + "\n"
