@@ -1,0 +1,140 @@
+"""`tgt laban`: 3D motion (a Kinect CSV, or a corpus segment) -> a Labanotation score file.
+
+On a Kinect CSV it reproduces LabanEditor: gaps over 40 ms filled, frame i at 1 + 33 * i ms, keyframes by the
+"total" energy (or every frame with "naive"), symbols from the per-frame (or first-frame) body frame.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from tgt_dataset.errors import ArtifactExistsError, InputError, TgtError
+from .keyframes import fill_gaps, naive_keyframes, total_keyframes
+from .laban import CANONICAL_JOINTS, JOINT_MAPS, KINECT_JOINTS, PLACE_LOW, UNKNOWN, labanotation_from_positions
+from .scores import FORMATS, Score, score_from_frames, write_score
+
+ALGORITHMS = ("total", "naive")
+BODY_FRAMES = ("per_frame", "first_frame")
+
+
+def laban_score(times_ms, positions, joints, name: str, algorithm: str = "total", window: int = 31,
+                sigma: float = 5.0, body_frame: str = "per_frame", include_first: bool = False) -> Score:
+    """Pure: (T,) frame times in ms and (T, J, 3) positions (no NaN) -> the score LabanEditor would make.
+    joints: "kinect_v2", "canonical" or a dict of joint indices (laban.KINECT_JOINTS)."""
+    if algorithm not in ALGORITHMS:
+        raise TgtError(f"algorithm must be one of {', '.join(ALGORITHMS)} (not {algorithm!r}; "
+                       "'parallel' is LabanEditor's buggy variant and is not offered)")
+    if body_frame not in BODY_FRAMES:
+        raise TgtError(f"body_frame must be one of {', '.join(BODY_FRAMES)}, not {body_frame!r}")
+    if int(window) < 1 or int(window) % 2 == 0 or float(sigma) <= 0:
+        raise TgtError(f"window must be an odd number of frames and sigma positive (got {window}, {sigma})")
+    joints = JOINT_MAPS[joints] if isinstance(joints, str) else joints
+    p = np.asarray(positions, dtype=np.float64)
+    codes = labanotation_from_positions(p, joints, body_frame)
+    # a limb LabanEditor cannot measure (NaN geometry, e.g. an all-zero frame) falls through its tests to
+    # Place Low; write the same rather than fail
+    codes[codes == UNKNOWN] = PLACE_LOW
+    if algorithm == "naive":
+        keys = naive_keyframes(p.shape[0])
+    else:
+        keys = total_keyframes(p[:, joints["wrist_l"]], p[:, joints["wrist_r"]], times_ms, window, sigma,
+                               include_first=include_first)
+    return score_from_frames(name, codes, times_ms, keys)
+
+
+def _fill_missing(positions: np.ndarray, path, joints: dict) -> np.ndarray:
+    """NaN joints linearly interpolated over time (held at the ends); a needed joint never seen is an error."""
+    p = np.array(positions, dtype=np.float64)
+    t = np.arange(p.shape[0])
+    for name, j in joints.items():
+        seen = ~np.isnan(p[:, j]).any(axis=1)
+        if not seen.any():
+            raise InputError(path, f"joint {name} is missing in every frame; Labanotation needs it")
+    flat = p.reshape(p.shape[0], -1)
+    for c in range(flat.shape[1]):
+        ok = ~np.isnan(flat[:, c])
+        if ok.any() and not ok.all():
+            flat[:, c] = np.interp(t, t[ok], flat[ok, c])
+    return flat.reshape(p.shape)
+
+
+# ---- corpus input (the lead's corpus reader) ---------------------------------------------------------------
+
+def _load_corpus_segment(input, segment):
+    """-> object with .positions (T, J, 3), .fps, .skeleton (name) for the segment's 3D stream."""
+    from tgt_dataset.corpus import read_corpus
+
+    return read_corpus(input).pose(str(segment), stream="3d")
+
+
+def _corpus_frames(input, segment) -> tuple[np.ndarray, np.ndarray]:
+    from tgt_dataset.skeletons import map_positions
+
+    seq = _load_corpus_segment(input, segment)
+    pos = np.asarray(seq.positions)
+    if pos.ndim != 3 or pos.shape[-1] != 3:
+        raise InputError(input, f"segment {segment}: expected 3D poses (T, J, 3), got {pos.shape}")
+    canon = map_positions(pos, seq.skeleton, "canonical")
+    canon = _fill_missing(canon, f"{input} segment {segment}", CANONICAL_JOINTS)
+    return 1000.0 * np.arange(canon.shape[0]) / float(seq.fps), canon
+
+
+def _kinect_frames(path) -> tuple[np.ndarray, np.ndarray]:
+    from tgt_dataset.ingest.kinect import read_kinect_csv
+
+    cap = read_kinect_csv(path, dtype=np.float64)  # exactly as LabanEditor parses them
+    times, positions, _ = fill_gaps(cap.timestamps_ms, cap.positions, in_ticks=cap.in_ticks)
+    return times, positions
+
+
+def _output_format(output: Path, fmt: str) -> str:
+    by_suffix = "laban_txt" if output.suffix.lower() == ".txt" else (
+        "gesturebot" if output.name.lower().endswith((".gesturebot.json", ".gb.json")) else "laban_json")
+    if fmt == "auto":
+        return by_suffix
+    if fmt not in FORMATS:
+        raise TgtError(f"format must be one of {', '.join(FORMATS)} or auto, not {fmt!r}")
+    if output.suffix.lower() == ".txt" and fmt != "laban_txt":
+        raise TgtError(f"output {output} ends in .txt but format={fmt}; pass format=laban_txt (or format=auto)")
+    return fmt
+
+
+def run_laban(input, output, algorithm: str = "total", segment=None, window: int = 31, sigma: float = 5.0,
+              body_frame: str = "per_frame", format: str = "laban_json", overwrite: bool = False,
+              include_first: bool = False) -> tuple[Score, int]:
+    """Read, convert, write. -> (score, number of frames analysed)."""
+    src, out = Path(str(input)), Path(str(output))
+    fmt = _output_format(out, str(format))
+    if out.exists() and not overwrite:
+        raise ArtifactExistsError(out)
+    if src.is_dir():
+        if segment is None:
+            raise TgtError(f"{src} is a directory (a corpus): pass segment=<id>")
+        times, positions = _corpus_frames(src, segment)
+        joints = CANONICAL_JOINTS
+    elif src.is_file():
+        if segment is not None:
+            raise TgtError(f"segment={segment} needs a corpus directory as input, not the file {src}")
+        times, positions = _kinect_frames(src)
+        joints = KINECT_JOINTS
+    else:
+        raise TgtError(f"input {src} does not exist (expected a Kinect CSV or a corpus directory)")
+    if positions.shape[0] == 0:
+        raise InputError(src, "no frames")
+    name = out.name[: -len(".gesturebot.json")] if out.name.lower().endswith(".gesturebot.json") else out.stem
+    score = laban_score(times, positions, joints, name, algorithm, int(window), float(sigma), body_frame,
+                        include_first)
+    write_score(score, out, fmt, overwrite=overwrite)
+    return score, int(positions.shape[0])
+
+
+def laban_command(cfg: dict) -> None:
+    """Entry point of `tgt laban` (plain resolved config dict)."""
+    score, n = run_laban(cfg["input"], cfg["output"], algorithm=cfg.get("algorithm", "total"),
+                         segment=cfg.get("segment"), window=cfg.get("window", 31), sigma=cfg.get("sigma", 5.0),
+                         body_frame=cfg.get("body_frame", "per_frame"), format=cfg.get("format", "laban_json"),
+                         overwrite=bool(cfg.get("overwrite", False)),
+                         include_first=bool(cfg.get("include_first", False)))
+    print(f"wrote {cfg['output']}: {len(score)} keyframes over {n} frames")
