@@ -117,6 +117,9 @@ class Corpus:
     def __init__(self, path):
         self.path = Path(path)
         self.stage = read_stage(self.path)
+        from .ingest.skeleton_store import register_corpus_skeletons
+
+        register_corpus_skeletons(self.path)  # BVH rigs and other skeletons defined at ingest
         self.segments_df = read_table(self.path / "segments.parquet", SEGMENT_COLUMNS)
         self.words_df = read_table(self.path / "words.parquet", WORD_COLUMNS)
         self.gestures_df = read_table(self.path / "gestures.parquet", GESTURE_COLUMNS)
@@ -220,6 +223,6 @@ class Corpus:
 
 def read_corpus(path) -> Corpus:
     p = Path(path)
-    if p.is_dir() and not (p / "_stage.json").exists() and (p / "corpus" / "_stage.json").exists():
+    if p.is_dir() and not (p / "segments.parquet").exists() and (p / "corpus" / "_stage.json").exists():
         p = p / "corpus"  # a synth output folder holds its corpus artifact in corpus/
     return Corpus(p)

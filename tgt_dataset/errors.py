@@ -17,9 +17,16 @@ class InputError(TgtError):
         where = f"{self.path}: record {record}" if record is not None else self.path
         super().__init__(f"{where}: {what}")
 
+    def __reduce__(self):  # survives a process pool
+        return (InputError, (self.path, self.what, self.record))
+
 
 class ArtifactExistsError(TgtError):
     """A stage refuses to overwrite an artifact unless told to (overwrite=true)."""
 
     def __init__(self, path):
+        self.path = str(path)
         super().__init__(f"{path} already exists; pass overwrite=true to replace it")
+
+    def __reduce__(self):
+        return (ArtifactExistsError, (self.path,))

@@ -133,7 +133,7 @@ BVH_NAME_CANDIDATES: dict[str, tuple[str, ...]] = {
                    "upperarm_l", "leftshoulder_end"),
     "l_elbow": ("leftforearm", "leftlowerarm", "lelbow", "l_forearm", "mixamorig:leftforearm", "lradius",
                 "lowerarm_l"),
-    "l_wrist": ("lefthand", "lwrist", "l_hand", "mixamorig:lefthand", "lwrist", "hand_l"),
+    "l_wrist": ("lefthand", "lwrist", "l_hand", "mixamorig:lefthand", "hand_l"),
     "r_shoulder": ("rightarm", "rightupperarm", "rshoulder", "r_upperarm", "mixamorig:rightarm", "rhumerus",
                    "upperarm_r"),
     "r_elbow": ("rightforearm", "rightlowerarm", "relbow", "r_forearm", "mixamorig:rightforearm", "rradius",

@@ -39,10 +39,22 @@ def validate_artifact(path) -> list[str]:
 
 
 def _corpus_problems(corpus, pose_from_arrays) -> list[str]:
+    from .ingest.skeleton_store import register_corpus_skeletons
+
     out = []
+    try:
+        register_corpus_skeletons(corpus.path)
+    except TgtError as e:
+        out.append(str(e))
     words = corpus.words_df
+    fps_of = dict(zip(corpus.segments_df["id"], corpus.segments_df["fps"]))
     for sid in corpus.segment_ids:
         seg = corpus.segment(sid)
+        starts = [w.start for w in seg.words]
+        if any(b < a - 1e-6 for a, b in zip(starts, starts[1:])):
+            k = next(i for i, (a, b) in enumerate(zip(starts, starts[1:])) if b < a - 1e-6) + 1
+            out.append(f"{corpus.path}/words.parquet: segment {sid!r} word {k} ({seg.words[k].text!r}) starts "
+                       f"before the word it follows")
         for i, w in enumerate(seg.words):
             if w.start < seg.start - 0.5 or w.end > seg.end + 0.5:
                 out.append(f"{corpus.path}/words.parquet: segment {sid!r} word {i} ({w.text!r}) at "
@@ -64,6 +76,11 @@ def _corpus_problems(corpus, pose_from_arrays) -> list[str]:
                 allnan = np.isnan(seq.positions).all(axis=(1, 2))
                 if allnan.all():
                     out.append(f"{f}: stream {stream!r} has no observed joint in any frame")
+                out += _stream_problems(f, stream, seq, seg)
+            rates = {pose_from_arrays(arrays, s_, f).fps for s_ in {k.split("__")[0] for k in arrays}}
+            if fps_of.get(sid) and not any(abs(r - fps_of[sid]) < 1e-6 for r in rates):
+                out.append(f"{corpus.path}/segments.parquet: segment {sid!r} has fps {fps_of[sid]:g} but its pose "
+                           f"streams run at {sorted(rates)}")
         except TgtError as e:
             out.append(str(e))
     g = corpus.gestures_df
@@ -73,6 +90,35 @@ def _corpus_problems(corpus, pose_from_arrays) -> list[str]:
             out.append(f"{corpus.path}/gestures.parquet: record {i}: gesture {r.id!r} {r.start:.2f}-{r.end:.2f}s "
                        f"outside its segment {seg.start:.2f}-{seg.end:.2f}s")
     del words
+    return out
+
+
+def _stream_problems(f, stream: str, seq, seg) -> list[str]:
+    """Checks of one pose stream that the record types cannot make: its skeleton, confidences, start time,
+    and zeros written where a detector meant "missing"."""
+    from .skeletons import get_skeleton
+
+    out = []
+    try:
+        skel = get_skeleton(seq.skeleton)
+        if skel.n_joints != seq.n_joints:
+            out.append(f"{f}: stream {stream!r} has {seq.n_joints} joints but skeleton {seq.skeleton!r} has "
+                       f"{skel.n_joints}")
+    except TgtError:
+        out.append(f"{f}: stream {stream!r} names skeleton {seq.skeleton!r}, which is neither registered nor "
+                   "defined in the corpus's skeletons.json")
+    if seq.confidence is not None and seq.confidence.size:
+        c = seq.confidence
+        if np.isnan(c).any() or c.min() < 0 or c.max() > 1:
+            out.append(f"{f}: stream {stream!r} has confidences outside [0, 1]")
+    if seq.n_frames and abs(seq.start - seg.start) > 1.0 / seq.fps + 1e-6:
+        out.append(f"{f}: stream {stream!r} starts at {seq.start:.3f}s, its segment at {seg.start:.3f}s")
+    if seq.space == "image_px" and seq.n_frames:
+        zero = (seq.positions == 0).all(axis=-1)
+        if zero.any():
+            t, j = (int(v) for v in np.argwhere(zero)[0])
+            out.append(f"{f}: stream {stream!r} has {int(zero.sum())} joint(s) at exactly (0, 0) (first: frame {t} "
+                       f"joint {j}); a missing joint must be NaN")
     return out
 
 

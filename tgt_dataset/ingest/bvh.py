@@ -1,0 +1,269 @@
+"""BVH motion capture: parse the hierarchy and motion, forward kinematics to joint positions.
+
+Rotations: each joint's channels are applied in the order the file lists them (for `Zrotation Yrotation
+Xrotation` the local rotation is Rz @ Ry @ Rx acting on column vectors), in degrees. A joint's local
+translation is its OFFSET, except along an axis it has a position channel for (the root, usually): there the
+channel is the position, as Biovision's files and the common readers have it (a root OFFSET is its rest
+position; PyMO's walk has OFFSET y 35.4 and channel y 35.6 with the feet on the floor). End Sites are not
+joints: joint counts are those of the ROOT/JOINT entries.
+
+Units: BVH files carry no unit. `detect_unit` measures the rest-pose body (the largest extent of the joint
+positions with all rotations zero: the height, or the arm span for a T-pose) and picks the unit that makes it
+closest to 1.7 m on a log scale among metres, CMU's mocap unit (1/0.45 inch = 5.644 cm, kept by the CMU BVH
+conversions), inches, centimetres and millimetres. A body whose extent is E file units is read as metres for
+E < 7.2, the CMU unit for E < 44.9, inches for E < 107, centimetres for E < 538, else millimetres.
+Override with `unit=`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from tgt_dataset.errors import InputError
+from tgt_dataset.skeletons import Skeleton, bvh_joint_map, register_skeleton, skeleton_names
+
+UNITS = {"m": 1.0, "cmu": 0.0254 / 0.45, "inch": 0.0254, "cm": 0.01, "mm": 0.001}
+BODY_HEIGHT_M = 1.7
+_AXES = {"x": 0, "y": 1, "z": 2}
+
+
+@dataclass(frozen=True, eq=False)
+class BvhMotion:
+    joint_names: tuple[str, ...]
+    parents: tuple[int, ...]
+    offsets: np.ndarray  # (J, 3) file units
+    channels: tuple[tuple[str, ...], ...]  # per joint, e.g. ("Xposition", ..., "Zrotation")
+    motion: np.ndarray  # (T, C) all channels, file order
+    frame_time: float  # seconds
+
+    @property
+    def fps(self) -> float:
+        return 1.0 / self.frame_time
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.motion.shape[0])
+
+
+def parse_bvh(text: str, path="<bvh>") -> BvhMotion:
+    lines = text.splitlines()
+    names, parents, offsets, channels = [], [], [], []
+    stack: list[int] = []  # joint index per open brace (-1 for an End Site)
+    pending: int | None = None  # joint declared, waiting for its "{"
+    i = 0
+    if not lines or lines[0].strip().upper() != "HIERARCHY":
+        raise InputError(path, "not a BVH file (first line must be HIERARCHY)", record="line 1")
+    i = 1
+    while i < len(lines):
+        tok = lines[i].split()
+        i += 1
+        if not tok:
+            continue
+        key = tok[0].upper()
+        where = f"line {i}"
+        if key in ("ROOT", "JOINT"):
+            if key == "ROOT" and names:
+                raise InputError(path, "more than one ROOT (only single-skeleton files are supported)", record=where)
+            if len(tok) < 2:
+                raise InputError(path, f"{key} without a name", record=where)
+            parent = next((j for j in reversed(stack) if j >= 0), -1) if key == "JOINT" else -1
+            if key == "JOINT" and (not stack or stack[-1] < 0):
+                raise InputError(path, "JOINT outside a joint's braces", record=where)
+            names.append(" ".join(tok[1:]))
+            parents.append(parent)
+            offsets.append(np.zeros(3))
+            channels.append(())
+            pending = len(names) - 1
+        elif key == "END":
+            pending = -1
+        elif tok[0] == "{":
+            if pending is None:
+                raise InputError(path, "'{' without a ROOT, JOINT or End Site", record=where)
+            stack.append(pending)
+            pending = None
+        elif tok[0] == "}":
+            if not stack:
+                raise InputError(path, "unbalanced '}'", record=where)
+            stack.pop()
+        elif key == "OFFSET":
+            if not stack:
+                raise InputError(path, "OFFSET outside braces", record=where)
+            try:
+                off = np.array([float(v) for v in tok[1:4]])
+            except ValueError:
+                raise InputError(path, "OFFSET needs 3 numbers", record=where) from None
+            if off.shape != (3,):
+                raise InputError(path, "OFFSET needs 3 numbers", record=where)
+            if stack[-1] >= 0:
+                offsets[stack[-1]] = off
+        elif key == "CHANNELS":
+            if not stack or stack[-1] < 0:
+                raise InputError(path, "CHANNELS outside a joint", record=where)
+            try:
+                n = int(tok[1])
+            except (IndexError, ValueError):
+                raise InputError(path, "CHANNELS needs a count", record=where) from None
+            chans = tuple(tok[2:2 + n])
+            bad = [c for c in chans if c.lower() not in {f"{a}{k}" for a in "xyz" for k in ("position", "rotation")}]
+            if len(chans) != n or bad:
+                raise InputError(path, f"bad CHANNELS {' '.join(tok[1:])!r}", record=where)
+            channels[stack[-1]] = chans
+        elif key == "MOTION":
+            break
+        else:
+            raise InputError(path, f"unexpected {tok[0]!r} in HIERARCHY", record=where)
+    if stack or not names:
+        raise InputError(path, "HIERARCHY is incomplete (unbalanced braces or no ROOT)")
+    n_frames, frame_time = None, None
+    while i < len(lines) and (n_frames is None or frame_time is None):
+        ln = lines[i].strip()
+        i += 1
+        if not ln:
+            continue
+        low = ln.lower()
+        try:
+            if low.startswith("frames:"):
+                n_frames = int(ln.split(":", 1)[1])
+            elif low.startswith("frame time:"):
+                frame_time = float(ln.split(":", 1)[1])
+            else:
+                raise ValueError
+        except ValueError:
+            raise InputError(path, "expected 'Frames: N' and 'Frame Time: s'", record=f"line {i}") from None
+    if n_frames is None or frame_time is None or frame_time <= 0:
+        raise InputError(path, "MOTION needs 'Frames:' and a positive 'Frame Time:'")
+    n_ch = sum(len(c) for c in channels)
+    rows = []
+    for k in range(i, len(lines)):
+        if not lines[k].strip():
+            continue
+        try:
+            vals = [float(v) for v in lines[k].split()]
+        except ValueError:
+            raise InputError(path, "motion values must be numbers",
+                             record=f"frame {len(rows)} (line {k + 1})") from None
+        if len(vals) != n_ch:
+            raise InputError(path, f"expected {n_ch} channel values, got {len(vals)}",
+                             record=f"frame {len(rows)} (line {k + 1})")
+        rows.append(vals)
+    if len(rows) != n_frames:
+        raise InputError(path, f"'Frames: {n_frames}' but {len(rows)} motion rows")
+    motion = np.array(rows, dtype=np.float64).reshape(len(rows), n_ch)
+    if not np.isfinite(motion).all():
+        bad = int(np.flatnonzero(~np.isfinite(motion).all(1))[0])
+        raise InputError(path, "non-finite motion value", record=f"frame {bad}")
+    return BvhMotion(tuple(names), tuple(parents), np.array(offsets, dtype=np.float64), tuple(channels), motion,
+                     float(frame_time))
+
+
+def read_bvh(path) -> BvhMotion:
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8-sig", errors="replace")
+    except FileNotFoundError:
+        raise InputError(p, "file is missing") from None
+    return parse_bvh(text, p)
+
+
+def _axis_rotation(axis: int, deg: np.ndarray) -> np.ndarray:
+    """(T, 3, 3) rotation about one axis by `deg` degrees (right-handed, column vectors)."""
+    r = np.radians(deg)
+    c, s = np.cos(r), np.sin(r)
+    m = np.zeros((len(deg), 3, 3))
+    a, b = [k for k in range(3) if k != axis]
+    m[:, axis, axis] = 1.0
+    m[:, a, a], m[:, a, b], m[:, b, a], m[:, b, b] = c, -s, s, c
+    return m
+
+
+def forward_kinematics(bvh: BvhMotion, *, rest: bool = False) -> np.ndarray:
+    """(T, J, 3) joint positions in file units and the file's world axes. rest=True: one frame with every
+    channel at zero (the rest pose of the offsets)."""
+    motion = np.zeros((1, bvh.motion.shape[1])) if rest else bvh.motion
+    t, j = motion.shape[0], len(bvh.joint_names)
+    rot = np.empty((j, t, 3, 3))
+    pos = np.empty((j, t, 3))
+    col = 0
+    for k in range(j):
+        local_r = np.broadcast_to(np.eye(3), (t, 3, 3)).copy()
+        local_t = np.broadcast_to(bvh.offsets[k], (t, 3)).copy()
+        for ch in bvh.channels[k]:
+            axis = _AXES[ch[0].lower()]
+            v = motion[:, col]
+            col += 1
+            if ch[1:].lower() == "position":
+                local_t[:, axis] = v
+            else:
+                local_r = local_r @ _axis_rotation(axis, v)
+        p = bvh.parents[k]
+        if p < 0:
+            rot[k], pos[k] = local_r, local_t
+        else:  # parents come before children in a BVH hierarchy
+            rot[k] = rot[p] @ local_r
+            pos[k] = pos[p] + np.einsum("tij,tj->ti", rot[p], local_t)
+    return pos.transpose(1, 0, 2)
+
+
+def body_extent(bvh: BvhMotion) -> float:
+    """Largest extent (file units) of the rest-pose joints along any axis."""
+    rest = forward_kinematics(bvh, rest=True)[0]
+    return float((rest.max(axis=0) - rest.min(axis=0)).max())
+
+
+def detect_unit(bvh: BvhMotion) -> str:
+    """The unit (key of UNITS) that makes the rest-pose body closest to BODY_HEIGHT_M (see module doc)."""
+    e = body_extent(bvh)
+    if e <= 0:
+        return "m"
+    return min(UNITS, key=lambda u: abs(math.log(e * UNITS[u] / BODY_HEIGHT_M)))
+
+
+def bvh_skeleton(bvh: BvhMotion, name: str) -> Skeleton:
+    """A skeleton built from the hierarchy and registered under `name`, mapped to canonical by joint name."""
+    mapping = bvh_joint_map(list(bvh.joint_names))
+    if "spine" not in mapping and "pelvis" in mapping and "neck" in mapping:
+        mapping["spine"] = mapping["pelvis"] + mapping["neck"]  # rigs without a named spine joint
+    if "neck" not in mapping and "l_shoulder" in mapping and "r_shoulder" in mapping:
+        mapping["neck"] = mapping["l_shoulder"] + mapping["r_shoulder"]
+    skel = Skeleton(name, bvh.joint_names, bvh.parents, mapping)
+    if name not in skeleton_names() or _differs(name, skel):
+        register_skeleton(skel)
+    return skel
+
+
+def _differs(name: str, skel: Skeleton) -> bool:
+    from tgt_dataset.skeletons import get_skeleton
+
+    old = get_skeleton(name)
+    return old.joint_names != skel.joint_names or old.parents != skel.parents or old.to_canonical != skel.to_canonical
+
+
+def project_axes(rest: np.ndarray, skel: Skeleton) -> np.ndarray:
+    """(3, 3) signed axis permutation taking the file's world axes to the project's (+y up, +x the body's
+    left, +z forward), found from the rest pose: up is the axis the pelvis-to-head (or -neck) vector points
+    along most, left the one the right-to-left shoulder vector does; forward completes a right-handed frame."""
+    m = skel.to_canonical
+    names = list(skel.joint_names)
+
+    def joint(canon):
+        src = m.get(canon)
+        return rest[[names.index(s) for s in src]].mean(axis=0) if src else None
+
+    pelvis, top = joint("pelvis"), joint("head") if "head" in m else joint("neck")
+    ls, rs = joint("l_shoulder"), joint("r_shoulder")
+    if pelvis is None or top is None or ls is None or rs is None:
+        return np.eye(3)  # cannot tell: keep the file's axes (BVH's usual y-up)
+    up_v, left_v = top - pelvis, ls - rs
+    up = int(np.argmax(np.abs(up_v)))
+    left_c = np.abs(left_v).copy()
+    left_c[up] = -1
+    left = int(np.argmax(left_c))
+    r = np.zeros((3, 3))
+    r[1, up] = np.sign(up_v[up]) or 1.0
+    r[0, left] = np.sign(left_v[left]) or 1.0
+    r[2] = np.cross(r[0], r[1])
+    return r

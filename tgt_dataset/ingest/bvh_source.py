@@ -1,0 +1,51 @@
+"""`source=bvh`: BVH files (one segment per file) through forward kinematics (bvh.py).
+
+Streams: "3d_native" with a skeleton registered from the file's hierarchy (`bvh_<file stem>`), "3d" the
+canonical joints matched by name (`bvh_joint_map`), both in metres and the project's axes. The rate is the
+file's own (1 / Frame Time); `fps=` does not resample BVH.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from tgt_dataset.errors import InputError
+from tgt_dataset.records import Segment
+
+from .bvh import UNITS, body_extent, bvh_skeleton, detect_unit, forward_kinematics, project_axes, read_bvh
+from .common import Clip, IngestParams, Job, snap_fps, streams_3d
+from .words import safe_id
+
+
+def list_jobs(input_path, params: IngestParams) -> list[Job]:
+    p = Path(input_path)
+    files = [p] if p.is_file() else sorted(f for f in p.rglob("*") if f.suffix.lower() == ".bvh") if p.is_dir() else []
+    if not files:
+        raise InputError(p, "expected a .bvh file or a folder of them")
+    return [Job("bvh", safe_id(f.stem), (("file", str(f)),)) for f in files]
+
+
+def load_clips(job: Job, params: IngestParams) -> list[Clip]:
+    path = job.get("file")
+    bvh = read_bvh(path)
+    unit = detect_unit(bvh) if params.bvh_unit == "auto" else params.bvh_unit
+    if unit not in UNITS:
+        raise InputError(path, f"unknown BVH unit {unit!r}; expected auto or one of {', '.join(UNITS)}")
+    skel = bvh_skeleton(bvh, f"bvh_{job.video}")
+    missing = [c for c in ("pelvis", "l_shoulder", "r_shoulder", "l_wrist", "r_wrist") if c not in skel.to_canonical]
+    scale = UNITS[unit]
+    rest = forward_kinematics(bvh, rest=True)[0]
+    rot = project_axes(rest, skel)
+    pos = forward_kinematics(bvh) * scale @ rot.T
+    fps = snap_fps(bvh.fps)
+    seg = Segment(id=job.video, video=job.video, speaker=params.speaker or job.video, start=0.0,
+                  end=bvh.n_frames / fps, split=params.split or "train")
+    notes = [f"units: {unit} (x{scale:g} to metres; rest-pose extent {body_extent(bvh):.1f} file units)"]
+    if params.fps and abs(params.fps - fps) > 1e-6:
+        notes.append(f"fps={params.fps:g} ignored: BVH keeps its own rate ({fps:g} fps)")
+    if missing:
+        notes.append(f"no joint matched canonical {', '.join(missing)} (NaN in stream 3d)")
+    stats = {"unit": unit, "scale_to_m": scale, "joints": len(bvh.joint_names), "frame_time": bvh.frame_time,
+             "axes": rot.tolist(), "skeleton": skel.name,
+             "canonical_map": {k: list(v) for k, v in skel.to_canonical.items()}}
+    return [Clip(segment=seg, streams=streams_3d(pos, skel.name, fps), notes=notes, stats=stats, sources=(str(path),))]

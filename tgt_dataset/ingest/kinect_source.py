@@ -1,0 +1,82 @@
+"""`source=kinect`: Kinect v2 joint CSVs (LabanEditor's input) on top of the reader in kinect.py.
+
+A capture's frames arrive about every 33 ms, irregularly. They are resampled to a regular `fps` (default 30)
+by linear interpolation between the two recorded frames around each new time; the recorded times stay in the
+report. Tracking state 0 (not tracked) becomes NaN; confidence is 1 for tracked, 0.5 for inferred joints.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from tgt_dataset.errors import InputError
+from tgt_dataset.records import Segment
+from tgt_dataset.skeletons import kinect_to_canonical_axes
+
+from .common import Clip, IngestParams, Job, streams_3d
+from .kinect import read_kinect_csv
+from .words import safe_id
+
+DEFAULT_FPS = 30.0
+STATE_CONFIDENCE = np.array([0.0, 0.5, 1.0], dtype=np.float32)
+
+
+def resample(times_s: np.ndarray, positions: np.ndarray, confidence: np.ndarray, fps: float):
+    """Linear resampling of irregular frames onto t0 + k / fps, k = 0 .. while <= the last time.
+
+    A joint is NaN at a new time when either recorded frame around it has it missing; its confidence is the
+    smaller of the two. Returns (new_times, positions, confidence)."""
+    t0, t1 = float(times_s[0]), float(times_s[-1])
+    n = int(np.floor((t1 - t0) * fps + 1e-6)) + 1
+    new_t = t0 + np.arange(n) / fps
+    hi = np.clip(np.searchsorted(times_s, new_t, side="right"), 1, len(times_s) - 1)
+    lo = hi - 1
+    span = times_s[hi] - times_s[lo]
+    w = np.where(span > 0, (new_t - times_s[lo]) / np.where(span > 0, span, 1), 0.0)
+    w = np.clip(w, 0.0, 1.0)[:, None, None]
+    if len(times_s) == 1:
+        return new_t, positions[:1].copy(), confidence[:1].copy()
+    pos = (1 - w) * positions[lo] + w * positions[hi]
+    conf = np.minimum(confidence[lo], confidence[hi])
+    for on, idx in ((np.isclose(w[:, 0, 0], 0.0), lo), (np.isclose(w[:, 0, 0], 1.0), hi)):
+        pos[on] = positions[idx[on]]  # on a recorded frame: take it as is, even next to a missing one
+        conf[on] = confidence[idx[on]]
+    return new_t, pos.astype(np.float32), conf.astype(np.float32)
+
+
+def list_jobs(input_path, params: IngestParams) -> list[Job]:
+    p = Path(input_path)
+    files = [p] if p.is_file() else sorted(p.glob("*.csv")) if p.is_dir() else []
+    if not files:
+        raise InputError(p, "expected a Kinect CSV file or a folder of them (*.csv)")
+    return [Job("kinect", safe_id(f.stem), (("file", str(f)),)) for f in files]
+
+
+def load_clips(job: Job, params: IngestParams) -> list[Clip]:
+    path = job.get("file")
+    cap = read_kinect_csv(path)
+    times = (cap.timestamps_ms - cap.timestamps_ms[0]) / 1000.0
+    if np.any(np.diff(times) <= 0):
+        bad = int(np.flatnonzero(np.diff(times) <= 0)[0]) + 1
+        raise InputError(path, "timestamps must increase", record=f"row {bad + 1}")
+    pos = cap.positions.astype(np.float32).copy()
+    pos[cap.states == 0] = np.nan
+    conf = STATE_CONFIDENCE[cap.states.astype(int)]
+    fps = float(params.fps or DEFAULT_FPS)
+    new_t, rpos, rconf = resample(times, pos, conf, fps)
+    native = kinect_to_canonical_axes(rpos)
+    dt = np.diff(cap.timestamps_ms)
+    seg = Segment(id=job.video, video=job.video, speaker=params.speaker or job.video, start=0.0,
+                  end=len(new_t) / fps, split=params.split or "train")
+    stats = {"recorded_frames": cap.n_frames, "recorded_fps": float(1000.0 / np.mean(dt)) if len(dt) else 0.0,
+             "frame_interval_ms_min": float(dt.min()) if len(dt) else 0.0,
+             "frame_interval_ms_max": float(dt.max()) if len(dt) else 0.0,
+             "original_times_ms": [round(float(t), 3) for t in cap.timestamps_ms],
+             "not_tracked": int((cap.states == 0).sum()), "inferred": int((cap.states == 1).sum())}
+    notes = [f"resampled {cap.n_frames} recorded frames ({stats['recorded_fps']:.2f} fps on average, "
+             f"{stats['frame_interval_ms_min']:.1f}-{stats['frame_interval_ms_max']:.1f} ms apart) to "
+             f"{len(new_t)} frames at {fps:g} fps"]
+    return [Clip(segment=seg, streams=streams_3d(native, "kinect_v2", fps, 0.0, rconf), notes=notes, stats=stats,
+                 sources=(str(path),))]

@@ -1,0 +1,147 @@
+"""`source=openpose`: folders of OpenPose JSON, one folder per video, with optional words and audio.
+
+input: a folder of `*_keypoints.json` (one video, named after the folder) or a folder of such folders (one
+video each). words: a word-timing file (for one video), or a folder holding `<video>.<json|TextGrid>` or
+`<video>/` with several files (for one video, a folder with neither: every word file in it, one segment
+each). audio: a file (one video) or a folder holding `<video>.<wav|mp3|...>`.
+Frame n is at n / fps seconds (fps default 25; the folder does not say). Segments: segmenting.py.
+Streams: "2d" (BODY_25 or COCO-18 of the main speaker), "face2d" (openpose_face70) and "hands2d"
+(openpose_hands42, left hand first) when the files have them.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from tgt_dataset.errors import InputError
+from tgt_dataset.records import PoseSequence, Segment
+
+from .audio import audio_info, find_audio
+from .common import Clip, IngestParams, Job, slice_stream
+from .openpose import FACE_SKELETON, HANDS_SKELETON, read_openpose_folder
+from .segmenting import plan_segments
+from .words import WORD_SUFFIXES, find_word_files, read_word_file, safe_id
+
+DEFAULT_FPS = 25.0
+
+
+def video_folders(root) -> list[Path]:
+    root = Path(root)
+    if not root.is_dir():
+        raise InputError(root, "expected a folder of OpenPose JSON files, or a folder of such folders")
+    if any(root.glob("*.json")):
+        return [root]
+    subs = sorted(d for d in root.iterdir() if d.is_dir() and any(d.glob("*.json")))
+    if not subs:
+        raise InputError(root, "no OpenPose JSON files (*.json) in the folder or its subfolders")
+    return subs
+
+
+def _word_inputs(words, video: str, single: bool) -> list[str]:
+    if not words:
+        return []
+    w = Path(words)
+    if w.is_file():
+        if not single:
+            raise InputError(w, "one word-timing file for several videos: pass a folder of <video>.<ext> files")
+        return [str(w)]
+    if not w.is_dir():
+        raise InputError(w, "words: no such file or folder")
+    if single and not (w / video).exists() and not any(w.glob(f"{video}.*")):
+        found = find_word_files(w)
+        if found:
+            return [str(f) for f in found]
+    if (w / video).is_dir():
+        return [str(f) for f in find_word_files(w / video)]
+    return [str(f) for f in sorted(w.glob(f"{video}.*")) if f.suffix.lower() in WORD_SUFFIXES]
+
+
+def _audio_input(audio, video: str, single: bool) -> str | None:
+    if not audio:
+        return None
+    a = Path(audio)
+    if a.is_file():
+        if not single:
+            raise InputError(a, "one audio file for several videos: pass a folder of <video>.<ext> files")
+        return str(a)
+    if not a.is_dir():
+        raise InputError(a, "audio: no such file or folder")
+    f = find_audio(a, video)
+    return str(f) if f else None
+
+
+def list_jobs(input_path, params: IngestParams) -> list[Job]:
+    folders = video_folders(input_path)
+    single = len(folders) == 1
+    jobs = []
+    for f in folders:
+        video = safe_id(f.name)
+        inputs = [("poses", str(f))]
+        inputs += [("words", w) for w in _word_inputs(params.words, f.name, single)]
+        audio = _audio_input(params.audio, f.name, single)
+        if audio:
+            inputs.append(("audio", audio))
+        jobs.append(Job("openpose", video, tuple(inputs)))
+    return jobs
+
+
+def read_words(job: Job, params: IngestParams, fps: float):
+    return [read_word_file(p, params.words_format, tier=params.tier, fps=fps, unit=params.word_time_unit)
+            for role, p in job.inputs if role == "words"]
+
+
+def video_streams(job: Job, params: IngestParams, fps: float):
+    """The OpenPose video of a job as whole-video streams, plus the reader's output (people counts etc.)."""
+    v = read_openpose_folder(job.get("poses"), name=job.video, max_jump=params.track_max_jump,
+                             reacquire=params.track_reacquire)
+    start = float(v.frame_numbers[0]) / fps
+    streams = {"2d": PoseSequence(v.body, fps, v.skeleton, "image_px", start=start, confidence=v.body_conf)}
+    if v.face is not None:
+        streams["face2d"] = PoseSequence(v.face, fps, FACE_SKELETON, "image_px", start=start, confidence=v.face_conf)
+    if v.hands is not None:
+        streams["hands2d"] = PoseSequence(v.hands, fps, HANDS_SKELETON, "image_px", start=start,
+                                          confidence=v.hands_conf)
+    return v, streams
+
+
+def load_clips(job: Job, params: IngestParams) -> list[Clip]:
+    fps = float(params.fps or DEFAULT_FPS)
+    v, streams = video_streams(job, params, fps)
+    span = (streams["2d"].start, streams["2d"].start + v.n_frames / fps)
+    plans = plan_segments(job.video, span, read_words(job, params, fps), clip_seconds=params.clip_seconds,
+                          split_pause=params.split_pause)
+    return cut_clips(job, params, v, streams, plans, speaker=params.speaker or job.video, split=params.split or "train")
+
+
+def cut_clips(job: Job, params: IngestParams, v, video_streams: dict, plans, *, speaker: str, split: str) -> list[Clip]:
+    """One Clip per planned segment: the streams sliced to its frames, its words, notes on what does not fit."""
+    fps = video_streams["2d"].fps
+    start = video_streams["2d"].start
+    span = (start, start + v.n_frames / fps)
+    audio = job.get("audio")
+    base_notes = []
+    if audio:
+        _, dur, _ = audio_info(audio)
+        if dur + 1.0 / fps < span[1]:
+            base_notes.append(f"audio ({dur:.2f} s) is shorter than the poses ({span[1]:.2f} s)")
+    absent = int((~v.present).sum())
+    if absent:
+        base_notes.append(f"{absent} frame number(s) without a JSON file (NaN)")
+    clips = []
+    for p in plans:
+        a, b = max(p.start, span[0]), min(p.end, span[1])
+        notes = base_notes + list(p.notes)
+        if a != p.start or b != p.end:
+            notes.append(f"segment {p.start:.2f}-{p.end:.2f} s; poses cover {span[0]:.2f}-{span[1]:.2f} s")
+        streams = {k: slice_stream(s, a, max(a, b)) for k, s in video_streams.items()}
+        main = streams["2d"]
+        i0 = int(round((main.start - start) * fps))
+        n_people = v.n_people[i0:i0 + main.n_frames]
+        seg = Segment(id=safe_id(p.id), video=job.video, speaker=speaker, start=main.start,
+                      end=main.start + main.n_frames / fps, words=p.words, split=split)
+        stats = {"first_frame": int(v.frame_numbers[i0]) if len(n_people) else -1,
+                 "max_people": int(n_people.max()) if len(n_people) else 0}
+        clips.append(Clip(segment=seg, streams=streams, detector_2d=True, n_people=n_people,
+                          image_height=params.image_height, notes=notes, stats=stats,
+                          sources=tuple(x for _, x in job.inputs)))
+    return clips

@@ -1,0 +1,150 @@
+"""The per-video work of `tgt ingest`: read a job's clips, run the QC filters, clean, and write pose shards.
+
+`run_job` is the pure function the executor maps: it takes one Job and returns a JobResult (plain data),
+writing only `poses/<segment>.npz` (and `audio/<video>.wav`) under the artifact's temporary folder. A bad
+file never raises out of it: the error comes back as text naming the file and the record, and the stage
+decides (on_error) whether to stop or to skip the video.
+"""
+
+from __future__ import annotations
+
+import logging
+import traceback
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from tgt_dataset.artifacts import save_npz
+from tgt_dataset.corpus import pose_arrays
+from tgt_dataset.errors import TgtError
+from tgt_dataset.records import GestureAnnotation, PoseSequence, Segment
+
+from .audio import read_audio, write_wav
+from .skeleton_store import skeleton_record
+from .clean import clean_positions, clip_filters, interpolate_gaps
+from .common import Clip, IngestParams, Job
+
+log = logging.getLogger(__name__)
+DETECTOR_STREAMS = ("2d", "face2d", "hands2d")  # 2D detector output: outliers, gaps, smoothing
+PRIMARY = ("2d", "3d")
+NO_FRAMES = "no pose frames in the segment"
+
+
+@dataclass
+class ClipOutcome:
+    segment: Segment
+    kept: bool
+    reasons: list[str]
+    flags: list[str]  # filters the clip fails (it is rejected for them when params.reject)
+    notes: list[str]
+    stats: dict
+    frames: int
+    fps: float  # of its primary stream ("2d", else "3d"); 0 without poses
+    streams: tuple[str, ...]
+    gestures: list[GestureAnnotation] = field(default_factory=list)
+    sources: tuple[str, ...] = ()
+
+
+@dataclass
+class JobResult:
+    job: Job
+    clips: list[ClipOutcome] = field(default_factory=list)
+    audio: dict | None = None
+    error: str | None = None
+    skeletons: dict = field(default_factory=dict)  # name -> definition of every skeleton the shards use
+
+
+def primary_stream(streams: dict) -> PoseSequence | None:
+    for k in PRIMARY:
+        if k in streams:
+            return streams[k]
+    return next(iter(streams.values()), None)
+
+
+def process_clip(clip: Clip, params: IngestParams) -> tuple[ClipOutcome, dict[str, PoseSequence]]:
+    """QC and cleaning of one clip. Returns its outcome and the streams to store (empty when rejected)."""
+    stats = dict(clip.stats)
+    flags: list[str] = []
+    streams = dict(clip.streams)
+    main = primary_stream(streams)
+    empty = main is not None and main.n_frames == 0
+    if empty:
+        flags.append(NO_FRAMES)
+    elif clip.detector_2d and "2d" in streams:
+        s = streams["2d"]
+        _, flags, fstats = clip_filters(s.positions, s.skeleton, params.filters, n_people=clip.n_people,
+                                        image_height=clip.image_height or params.image_height)
+        stats.update(fstats)
+    kept = not (empty or (flags and params.reject))
+    reasons = flags if not kept else []
+    if kept and params.clean is not None:
+        streams, cstats = clean_streams(streams, params, clip)
+        stats.update(cstats)
+    if kept and params.keep_raw and "2d" in clip.streams and params.clean is not None:
+        streams["2d_raw"] = clip.streams["2d"]
+    out = ClipOutcome(segment=clip.segment, kept=kept, reasons=reasons, flags=flags, notes=list(clip.notes),
+                      stats=stats, frames=main.n_frames if main is not None else 0,
+                      fps=float(main.fps) if main is not None else 0.0,
+                      streams=tuple(sorted(streams)) if kept else (), gestures=list(clip.gestures),
+                      sources=clip.sources)
+    return out, (streams if kept else {})
+
+
+def clean_streams(streams: dict[str, PoseSequence], params: IngestParams, clip: Clip):
+    """2D detector streams: outliers -> gaps -> smoothing; other streams (mocap, Kinect, Human3.6M's
+    projected ground truth): gaps only. The outlier floor is in pixels at 720 p, scaled to the image height."""
+    cp = params.clean
+    out, stats = {}, {}
+    h = clip.image_height or params.image_height or 720.0
+    for name, s in streams.items():
+        if clip.detector_2d and name in DETECTOR_STREAMS and s.space == "image_px":
+            p = replace(cp, outlier_min_deviation=cp.outlier_min_deviation * h / 720.0)
+            pos, filled, st = clean_positions(s.positions, p)
+        else:
+            pos, filled = interpolate_gaps(s.positions, cp.max_gap)
+            st = {"values_interpolated": int(filled.sum())}
+        stats.update({f"{name}_{k}": v for k, v in st.items()})
+        prev = s.filled if s.filled is not None else np.zeros(filled.shape, bool)
+        out[name] = s.with_positions(pos, filled=prev | filled)
+    return out, stats
+
+
+def write_shard(out_dir, segment_id: str, streams: dict[str, PoseSequence]) -> None:
+    arrays = {}
+    for name, seq in streams.items():
+        arrays.update(pose_arrays(name, seq))
+    p = Path(out_dir) / "poses" / f"{segment_id}.npz"
+    p.parent.mkdir(exist_ok=True)  # not parents: never recreate an artifact folder that was cleaned up
+    save_npz(p, arrays)
+
+
+def run_job(job: Job, *, params: IngestParams, out_dir: str) -> JobResult:
+    """Read, check, clean and store one video (see the module doc)."""
+    from .sources import adapter
+
+    try:
+        clips = adapter(job.source).load_clips(job, params)
+        outcomes, shards = [], []
+        for c in clips:
+            o, streams = process_clip(c, params)
+            outcomes.append(o)
+            if o.kept and streams:
+                shards.append((o.segment.id, streams))
+        audio = None
+        if params.copy_audio and job.get("audio"):
+            a = read_audio(job.get("audio"))
+            rel = f"audio/{job.video}.wav"
+            (Path(out_dir) / "audio").mkdir(exist_ok=True)
+            write_wav(Path(out_dir) / rel, a)
+            audio = {"video": job.video, "file": rel, "sample_rate": a.sample_rate, "duration": a.duration,
+                     "channels": a.channels, "source": job.get("audio")}
+        for sid, streams in shards:  # only once the whole video has been read: no half video on error
+            write_shard(out_dir, sid, streams)
+        used = {seq.skeleton for _, streams in shards for seq in streams.values()}
+        return JobResult(job, outcomes, audio, skeletons={n: skeleton_record(n) for n in sorted(used)})
+    except TgtError as e:
+        return JobResult(job, error=str(e))
+    except Exception as e:  # a reader bug or an input we did not foresee: still name the file
+        log.debug("unexpected error in %s:\n%s", job.label, traceback.format_exc())
+        return JobResult(job, error=f"{job.label}: unexpected {type(e).__name__}: {e}")

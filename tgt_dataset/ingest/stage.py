@@ -1,0 +1,170 @@
+"""`tgt ingest source=<adapter> input=<path> out=<dir>`: any supported source -> a corpus artifact.
+
+The stage lists the jobs (one per video or file), maps `process.run_job` over them with the executor, and
+writes the corpus tables, `report.parquet` / `report.md` and `audio.parquet` into one artifact. Workers write
+pose shards into the artifact's temporary folder; the tables are written here once every job is back, and
+the folder is renamed into place only when all of it succeeded (nothing is left behind on error).
+"""
+
+from __future__ import annotations
+
+import logging
+from contextlib import closing
+from dataclasses import dataclass
+from functools import partial
+from pathlib import Path
+
+import pandas as pd
+
+from tgt_dataset.artifacts import artifact_writer, check_can_write
+from tgt_dataset.corpus import gestures_frame, segments_frame, words_frame
+from tgt_dataset.errors import TgtError
+from tgt_dataset.executor import iter_videos
+
+from .clean import CleanParams, ClipThresholds
+from .common import SOURCES, IngestParams
+from .process import run_job
+from .report import report_frame, report_markdown, report_rows
+from .skeleton_store import SKELETONS_FILE
+from .sources import adapter
+
+log = logging.getLogger(__name__)
+ON_ERROR = ("raise", "skip")
+INGEST_KEYS = {"source", "input", "out", "words", "audio", "words_format", "tier", "word_time_unit", "fps",
+               "clip_seconds", "split_pause", "speaker", "split", "image_height", "on_error", "with_truth",
+               "copy_audio", "keep_raw", "track", "bvh_unit", "filters", "clean"}
+COMMON_KEYS = {"work", "overwrite", "seed", "device", "workers", "log_level"}
+
+
+@dataclass(frozen=True)
+class IngestSummary:
+    segments: int
+    frames: int
+    words: int
+    rejected: int
+    errors: int
+    gestures: int
+
+    def line(self) -> str:
+        return f"ingested {self.segments} segments, {self.frames} frames, {self.words} words, {self.rejected} rejected"
+
+
+def ingest(source: str, input_path, out, params: IngestParams, *, workers: int = 1, on_error: str = "raise",
+           overwrite: bool = False, config: dict | None = None) -> IngestSummary:
+    """Ingest `input_path` with adapter `source` into the corpus artifact `out` (see the module doc)."""
+    if on_error not in ON_ERROR:
+        raise TgtError(f"on_error={on_error!r}; expected raise or skip")
+    if source not in SOURCES:
+        raise TgtError(f"unknown source {source!r}; expected one of {', '.join(SOURCES)}")
+    check_can_write(out, overwrite)
+    if not Path(input_path).exists():
+        raise TgtError(f"input {input_path} does not exist")
+    jobs = adapter(source).list_jobs(input_path, params)
+    log.info("%s: %d job(s) from %s", source, len(jobs), input_path)
+    inputs = {"input": input_path, "words": params.words, "audio": params.audio}
+    with artifact_writer(out, "ingest", inputs=inputs, config=config or {}, overwrite=overwrite) as w:
+        fn = partial(run_job, params=params, out_dir=str(w.path))
+        results = []
+        # closing(): on an error the pool is shut down (running jobs finish) before the temporary folder is
+        # removed, so no worker writes into it afterwards
+        with closing(iter_videos(fn, jobs, workers, desc=f"ingest {source}")) as it:
+            for r in it:
+                if r.error:
+                    if on_error == "raise":
+                        raise TgtError(f"{r.error} (on_error=skip records it and goes on)")
+                    log.warning("skipped %s: %s", r.job.video, r.error)
+                results.append(r)
+        summary = _write(w, results, source, input_path, params)
+    return summary
+
+
+def _write(w, results, source: str, input_path, params: IngestParams) -> IngestSummary:
+    segments, gestures, fps, frames, audio, where = [], [], {}, 0, [], {}
+    for r in results:
+        for c in r.clips:
+            if not c.kept:
+                continue
+            sid = c.segment.id
+            if sid in where:
+                raise TgtError(f"segment id {sid!r} comes from both {where[sid]} and {r.job.label}; "
+                               "rename one of the inputs")
+            where[sid] = r.job.label
+            segments.append(c.segment)
+            gestures.extend(c.gestures)
+            frames += c.frames
+            if c.streams:
+                fps[sid] = c.fps
+        if r.audio:
+            audio.append(r.audio)
+    with_poses = {sid: True for sid in fps}
+    w.write_table("segments", segments_frame(segments, with_poses, fps))
+    w.write_table("words", words_frame(segments))
+    w.write_table("gestures", gestures_frame(gestures))
+    rows = report_rows(results)
+    w.write_table("report", report_frame(rows))
+    (w.path / "report.md").write_text(report_markdown(rows, source=source, input_path=str(input_path),
+                                                      reject=params.reject, cleaned=params.clean is not None))
+    skeletons = {}
+    for r in results:
+        for name, rec in r.skeletons.items():
+            if skeletons.setdefault(name, rec) != rec:
+                raise TgtError(f"two different skeletons are both named {name!r} (from {r.job.label})")
+    if skeletons:
+        w.write_json(SKELETONS_FILE, skeletons)
+    if audio:
+        w.write_table("audio", pd.DataFrame(audio, columns=["video", "file", "sample_rate", "duration", "channels",
+                                                            "source"]))
+    errors = sum(1 for r in results if r.error)
+    rejected = sum(1 for r in results for c in r.clips if not c.kept) + errors
+    summary = IngestSummary(segments=len(segments), frames=frames, words=sum(len(s.words) for s in segments),
+                            rejected=rejected, errors=errors, gestures=len(gestures))
+    w.counts.update(segments=summary.segments, frames=summary.frames, words=summary.words,
+                    gestures=summary.gestures, rejected=summary.rejected, errors=summary.errors)
+    return summary
+
+
+def params_from_config(cfg: dict) -> IngestParams:
+    """The plain IngestParams of a resolved `configs/ingest.yaml` dict (unknown keys fail loudly)."""
+    unknown = set(cfg) - INGEST_KEYS - COMMON_KEYS
+    if unknown:
+        raise TgtError(f"ingest: unknown option(s) {', '.join(sorted(unknown))}")
+    f, c, t = dict(cfg["filters"]), dict(cfg["clean"]), dict(cfg["track"])
+    reject = bool(f.pop("reject"))
+    thresholds = _dataclass_from(ClipThresholds, f, "filters")
+    clean_on = bool(c.pop("enabled"))
+    c["outlier_min_deviation"] = c.pop("outlier_min_px")
+    clean = _dataclass_from(CleanParams, c, "clean") if clean_on else None
+
+    def opt(key, kind=str):
+        v = cfg.get(key)
+        return None if v is None or v == "" else kind(v)
+
+    return IngestParams(
+        source=str(cfg["source"]), fps=opt("fps", float), words=opt("words"), audio=opt("audio"),
+        words_format=str(cfg["words_format"]), tier=opt("tier"), word_time_unit=str(cfg["word_time_unit"]),
+        clip_seconds=float(cfg["clip_seconds"] or 0), split_pause=float(cfg["split_pause"] or 0),
+        speaker=opt("speaker"), split=opt("split"), filters=thresholds, reject=reject, clean=clean,
+        image_height=opt("image_height", float), track_max_jump=float(t["max_jump"]),
+        track_reacquire=int(t["reacquire"]), bvh_unit=str(cfg["bvh_unit"]), with_truth=bool(cfg["with_truth"]),
+        copy_audio=bool(cfg["copy_audio"]), keep_raw=bool(cfg["keep_raw"]))
+
+
+def _dataclass_from(cls, values: dict, group: str):
+    fields = cls.__dataclass_fields__
+    unknown = set(values) - set(fields)
+    if unknown:
+        raise TgtError(f"ingest: unknown option(s) {', '.join(f'{group}.{k}' for k in sorted(unknown))}")
+    out = {}
+    for k, v in values.items():
+        default = fields[k].default
+        out[k] = tuple(v) if isinstance(default, tuple) else type(default)(v)
+    return cls(**out)
+
+
+def ingest_command(cfg: dict) -> None:
+    params = params_from_config(cfg)
+    summary = ingest(params.source, cfg["input"], cfg["out"], params, workers=int(cfg["workers"]),
+                     on_error=str(cfg["on_error"]), overwrite=bool(cfg["overwrite"]), config=cfg)
+    if summary.errors:
+        print(f"{summary.errors} unreadable file(s) skipped: see {cfg['out']}/report.md")
+    print(summary.line())
