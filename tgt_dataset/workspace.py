@@ -10,6 +10,7 @@ LAYOUT = {
     "synth": "synth",  # tgt synth output (raw files + corpus/ artifact)
     "corpus": "corpus",  # ingested 2D corpus
     "lifted": "corpus3d",  # corpus with lifted 3D
+    "batch": "mturk_batch",  # tgt annotate export: the HIT page and input CSV to upload
     "annotations": "annotations",  # imported crowd judgements and aggregated gestures
     "annotated": "annotated",  # 3D corpus with consensus gestures: the TED Gesture-Type dataset
     "lifter": "models/lifter",

@@ -1,0 +1,299 @@
+"""A forgiving reader for Amazon Mechanical Turk batch results CSVs (algorithms.md §1.6).
+
+Real files differ from their header: rows shorter than the header (the trailing Approve/Reject cells are
+missing), dates like `Mon Mar 15 23:03:02 PDT 2021`, rates like `100% (20/20)`, files re-saved by pandas with
+a leading unnamed index column, hundreds of `Answer.*` crowd-form booleans (`Answer.q_1.option_3 = True`),
+statuses Submitted / Approved / Rejected. Every data row becomes one assignment; nothing is dropped.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import logging
+import re
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from tgt_dataset.errors import InputError, TgtError
+
+log = logging.getLogger(__name__)
+
+STATUSES = ("Submitted", "Approved", "Rejected")
+TRUE_STRINGS = {"true", "1", "on", "yes", "checked", "y", "t"}
+FALSE_STRINGS = {"false", "0", "off", "no", "", "n", "f", "nan", "none"}
+
+# US and a few other zones MTurk writes in its dates (it uses the requester's locale zone).
+TZ_HOURS = {"UTC": 0, "GMT": 0, "Z": 0, "PST": -8, "PDT": -7, "MST": -7, "MDT": -6, "CST": -6, "CDT": -5,
+            "EST": -5, "EDT": -4, "AKST": -9, "AKDT": -8, "HST": -10, "JST": 9, "KST": 9, "BST": 1,
+            "CET": 1, "CEST": 2, "IST": 5.5, "AEST": 10, "AEDT": 11}
+_MTURK_DATE = re.compile(r"^\s*(?:[A-Za-z]{3},?\s+)?([A-Za-z]{3})\s+(\d{1,2})\s+(\d{1,2}):(\d{2}):(\d{2})\s+"
+                         r"([A-Za-z]{1,5})?\s*(\d{4})\s*$")
+_MONTHS = {m: i + 1 for i, m in enumerate(
+    ("jan", "feb", "mar", "apr", "may", "jun", "jul", "aug", "sep", "oct", "nov", "dec"))}
+_RATE = re.compile(r"^\s*([\d.]+)\s*%\s*(?:\(\s*(\d+)\s*/\s*(\d+)\s*\))?\s*$")
+
+
+@dataclass
+class Batch:
+    """A results file as read: every cell a string, plus what the reader had to repair."""
+
+    path: Path
+    table: pd.DataFrame  # one row per assignment, header columns (strings, "" where empty)
+    lines: list[int]  # 1-based line number in the file where each row starts
+    short_rows: int = 0  # rows shorter than the header (padded with "")
+    index_column: bool = False  # a leading pandas index column was found and dropped
+
+    @property
+    def input_columns(self) -> list[str]:
+        return [c for c in self.table.columns if c.startswith("Input.")]
+
+    @property
+    def answer_columns(self) -> list[str]:
+        return [c for c in self.table.columns if c.startswith("Answer.")]
+
+
+def read_batch(path) -> Batch:
+    """Read a batch results CSV into strings, repairing the known quirks and refusing anything else."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(path, "results file is missing")
+    raw = path.read_bytes()
+    for enc in ("utf-8-sig", "cp1252", "latin-1"):
+        try:
+            text = raw.decode(enc)
+            break
+        except UnicodeDecodeError:
+            continue
+    csv.field_size_limit(min(sys.maxsize, 2**31 - 1))
+    reader = csv.reader(io.StringIO(text, newline=""), delimiter=_delimiter(text), strict=False)
+    rows, lines = [], []
+    try:
+        header = next(reader)
+        prev = reader.line_num
+        for row in reader:
+            start, prev = prev + 1, reader.line_num
+            if not row or all(c == "" for c in row):
+                continue
+            rows.append(row)
+            lines.append(start)
+    except StopIteration:
+        raise InputError(path, "empty file; expected an MTurk batch results CSV with a header row")
+    except csv.Error as e:
+        raise InputError(path, f"not a readable CSV ({e})", record=f"line {reader.line_num}")
+    header = [h.strip() for h in header]
+    index_column = _is_index_column(header, rows)
+    if index_column:
+        header = header[1:]
+        rows = [r[1:] for r in rows]
+    header = _dedupe(header)
+    width = len(header)
+    short = 0
+    for k, r in enumerate(rows):
+        if len(r) < width:
+            short += 1
+            r.extend([""] * (width - len(r)))
+        elif len(r) > width:
+            extra = r[width:]
+            if any(c.strip() for c in extra):
+                raise InputError(path, f"row has {len(r)} cells but the header has {width}; the extra cells "
+                                 f"{extra[:3]} have no column", record=f"line {lines[k]}")
+            del r[width:]
+    table = pd.DataFrame(rows, columns=header, dtype=object) if rows else pd.DataFrame(columns=header, dtype=object)
+    missing = [c for c in ("WorkerId", "AssignmentId") if c not in table.columns]
+    if missing:
+        raise InputError(path, f"not an MTurk batch results file: no column {missing[0]!r}; "
+                         f"columns start {header[:6]}")
+    if short:
+        log.info("%s: %d of %d rows are shorter than the header (padded)", path, short, len(rows))
+    return Batch(path=path, table=table, lines=lines, short_rows=short, index_column=index_column)
+
+
+def _delimiter(text: str) -> str:
+    """Comma, unless the header line is clearly split by tabs or semicolons (spreadsheet re-saves)."""
+    first = text.split("\n", 1)[0]
+    counts = {d: first.count(d) for d in (",", "\t", ";")}
+    return max(counts, key=counts.get) if counts[","] == 0 and max(counts.values()) > 0 else ","
+
+
+def _is_index_column(header: list[str], rows: list[list[str]]) -> bool:
+    first = header[0] if header else ""
+    if first != "" and not re.fullmatch(r"Unnamed: ?\d+", first):
+        return False
+    return all(re.fullmatch(r"-?\d+", r[0].strip() if r else "") for r in rows[:50]) if rows else True
+
+
+def _dedupe(header: list[str]) -> list[str]:
+    seen: dict[str, int] = {}
+    out = []
+    for h in header:
+        if h in seen:
+            seen[h] += 1
+            out.append(f"{h}.{seen[h]}")
+        else:
+            seen[h] = 0
+            out.append(h)
+    return out
+
+
+# -- cell parsers -----------------------------------------------------------------------------------------
+def parse_rate(value) -> tuple[float, float, float]:
+    """`100% (20/20)` -> (1.0, 20, 20); `98%` -> (0.98, nan, nan); `0% (0/0)` -> (nan, 0, 0) (no history:
+    the rate is undefined, not zero); blank or unreadable -> all NaN."""
+    m = _RATE.match(str(value)) if value is not None else None
+    if not m:
+        return (np.nan, np.nan, np.nan)
+    pct = float(m.group(1)) / 100.0
+    if m.group(2) is None:
+        return (pct, np.nan, np.nan)
+    approved, total = float(m.group(2)), float(m.group(3))
+    return (np.nan if total == 0 else pct, approved, total)
+
+
+def parse_time(value) -> pd.Timestamp:
+    """MTurk dates (`Mon Mar 15 23:03:02 PDT 2021`) or ISO 8601 -> a UTC timestamp; NaT when blank/unknown."""
+    s = str(value).strip() if value is not None else ""
+    if not s or s.lower() in ("nan", "nat", "none"):
+        return pd.NaT
+    m = _MTURK_DATE.match(s)
+    if m:
+        mon, day, hh, mm, ss, tz, year = m.groups()
+        if mon.lower() not in _MONTHS:
+            return pd.NaT
+        hours = TZ_HOURS.get((tz or "UTC").upper())
+        if hours is None:
+            log.warning("unknown time zone %r in %r; taken as UTC", tz, s)
+            hours = 0
+        t = pd.Timestamp(year=int(year), month=_MONTHS[mon.lower()], day=int(day), hour=int(hh),
+                         minute=int(mm), second=int(ss), tz="UTC")
+        return t - pd.Timedelta(hours=hours)
+    try:
+        t = pd.Timestamp(s)
+    except (ValueError, TypeError):
+        return pd.NaT
+    return t.tz_localize("UTC") if t.tzinfo is None else t.tz_convert("UTC")
+
+
+def parse_status(value) -> str:
+    s = str(value).strip().lower()
+    for st in STATUSES:
+        if s == st.lower():
+            return st
+    return "Submitted" if s in ("", "nan") else str(value).strip()
+
+
+def parse_bool(value) -> bool | None:
+    s = str(value).strip().lower()
+    if s in TRUE_STRINGS:
+        return True
+    if s in FALSE_STRINGS:
+        return False
+    return None
+
+
+def _float(value) -> float:
+    try:
+        return float(str(value).strip())
+    except (TypeError, ValueError):
+        return np.nan
+
+
+# -- normalised views ---------------------------------------------------------------------------------------
+def assignments(batch: Batch) -> pd.DataFrame:
+    """One row per assignment with parsed, typed bookkeeping columns (the answers stay in `batch.table`).
+
+    Columns: row, line, assignment, hit, worker, status, accept_time, submit_time, work_time_s,
+    approval_rate, approved, approval_total (lifetime), approval_rate_30d, approval_rate_7d."""
+    t = batch.table
+    n = len(t)
+
+    def col(name):
+        return t[name].astype(str).str.strip() if name in t.columns else pd.Series([""] * n, dtype=object)
+
+    assignment = col("AssignmentId")
+    blank = assignment == ""
+    if blank.any():
+        log.warning("%s: %d rows have no AssignmentId; named row<N>", batch.path, int(blank.sum()))
+        assignment = assignment.where(~blank, [f"row{i}" for i in range(n)])
+    accept = col("AcceptTime").map(parse_time)
+    submit = col("SubmitTime").map(parse_time)
+    work = col("WorkTimeInSeconds").map(_float)
+    # Some exports leave WorkTimeInSeconds blank: fall back to submit - accept.
+    fallback = (pd.to_datetime(submit, utc=True) - pd.to_datetime(accept, utc=True)).dt.total_seconds()
+    work = work.where(work.notna(), fallback)
+    life = col("LifetimeApprovalRate").map(parse_rate)
+    out = pd.DataFrame({
+        "row": np.arange(n, dtype=np.int64),
+        "line": np.asarray(batch.lines, dtype=np.int64),
+        "assignment": assignment.to_numpy(dtype=object),
+        "hit": col("HITId").to_numpy(dtype=object),
+        "worker": col("WorkerId").to_numpy(dtype=object),
+        "status": col("AssignmentStatus").map(parse_status).to_numpy(dtype=object),
+        "accept_time": pd.to_datetime(accept, utc=True),
+        "submit_time": pd.to_datetime(submit, utc=True),
+        "work_time_s": work.astype(float).to_numpy(),
+        "approval_rate": np.array([r[0] for r in life], dtype=float),
+        "approved": np.array([r[1] for r in life], dtype=float),
+        "approval_total": np.array([r[2] for r in life], dtype=float),
+        "approval_rate_30d": np.array([parse_rate(v)[0] for v in col("Last30DaysApprovalRate")], dtype=float),
+        "approval_rate_7d": np.array([parse_rate(v)[0] for v in col("Last7DaysApprovalRate")], dtype=float),
+    })
+    dup = out["assignment"].duplicated(keep=False) & ~blank.to_numpy()
+    if dup.any():
+        first = out.loc[dup, "assignment"].iloc[0]
+        log.warning("%s: assignment %s appears %d times; every row is kept", batch.path, first,
+                    int((out["assignment"] == first).sum()))
+    return out
+
+
+def answer_fields(batch: Batch, row: int) -> dict[str, str]:
+    """All non-empty `Answer.*` cells of one row, keyed without the `Answer.` prefix."""
+    r = batch.table.iloc[row]
+    return {c[len("Answer."):]: str(r[c]) for c in batch.answer_columns if str(r[c]).strip() != ""}
+
+
+def resolve_column(batch: Batch, name: str, prefix: str) -> str | None:
+    """`name` as given, or with `prefix` (Input./Answer.) added; None when absent."""
+    cols = batch.table.columns
+    for cand in (name, f"{prefix}{name}"):
+        if cand in cols:
+            return cand
+    return None
+
+
+def categorical_answers(batch: Batch, answer: str) -> tuple[pd.Series, dict[str, int]]:
+    """The label each assignment gave for one question, as strings ("" where it gave none).
+
+    `answer` names a column (`Answer.category.label`, prefix optional) or a crowd-form prefix whose option
+    columns hold booleans (`Answer.q_1` -> `Answer.q_1.option_3=True` gives `option_3`). Returns the labels
+    and counts of what could not be read (`blank`, `ambiguous`: several options true)."""
+    col = resolve_column(batch, answer, "Answer.")
+    counts = {"blank": 0, "ambiguous": 0}
+    if col is not None:
+        labels = batch.table[col].astype(str).str.strip()
+        labels = labels.where(~labels.str.lower().isin(["nan", "none"]), "")
+        counts["blank"] = int((labels == "").sum())
+        return labels.reset_index(drop=True), counts
+    base = answer if answer.startswith("Answer.") else f"Answer.{answer}"
+    options = [c for c in batch.table.columns if c.startswith(base + ".") and "." not in c[len(base) + 1:]]
+    if not options:
+        groups = sorted({c.rsplit(".", 1)[0] for c in batch.answer_columns})
+        raise TgtError(f"{batch.path}: no answer column or option group {answer!r}; answer columns/groups "
+                       f"include {', '.join(groups[:8])}{' ...' if len(groups) > 8 else ''}")
+    values = batch.table[options].map(parse_bool)
+    bad = values.isna().to_numpy()
+    if bad.any():
+        i, j = np.argwhere(bad)[0]
+        raise InputError(batch.path, f"column {options[j]!r}: expected a boolean, got "
+                         f"{batch.table[options[j]].iloc[i]!r}", record=f"line {batch.lines[i]}")
+    chosen = values.to_numpy(dtype=bool)
+    names = np.array([c[len(base) + 1:] for c in options], dtype=object)
+    n_true = chosen.sum(axis=1)
+    labels = np.where(n_true == 1, names[np.argmax(chosen, axis=1)], "")
+    counts["blank"] = int((n_true == 0).sum())
+    counts["ambiguous"] = int((n_true > 1).sum())
+    return pd.Series(labels, dtype=object), counts
