@@ -2,7 +2,7 @@
 PY ?= python3.11
 VENV ?= .venv
 BIN := $(VENV)/bin
-APT_PACKAGES := espeak-ng libespeak-ng1 ffmpeg chromium chromium-driver mesa-vulkan-drivers
+APT_PACKAGES := espeak-ng libespeak-ng1 ffmpeg chromium chromium-driver mesa-vulkan-drivers xvfb xauth
 
 .PHONY: setup system venv demo test clean
 
