@@ -1,0 +1,231 @@
+"""Gesture clips cut from an annotated 3D corpus, and the screening that decides which enter a library.
+
+A clip is one annotated gesture's frames of the corpus's "3d" stream (canonical skeleton, root_rel_m), resampled
+to the library frame rate when the corpus has another one, with short gaps filled. Screening is pure: it takes
+clips and limits and returns the kept clips and one reject row per clip left out, with its reason.
+"""
+
+from __future__ import annotations
+
+import logging
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+from tqdm import tqdm
+
+from tgt_dataset.errors import InputError
+from tgt_dataset.skeletons import CANONICAL
+
+log = logging.getLogger(__name__)
+
+# Joints every library needs: the body frame (shoulders, spine) and both arms (Labanotation, energy, features).
+REQUIRED_JOINTS = tuple(CANONICAL.index(n) for n in (
+    "spine", "neck", "l_shoulder", "l_elbow", "l_wrist", "r_shoulder", "r_elbow", "r_wrist"))
+WRIST_L, WRIST_R = CANONICAL.index("l_wrist"), CANONICAL.index("r_wrist")
+
+REJECT_COLUMNS = ["id", "segment", "type", "kind", "reason", "detail", "n_frames"]
+
+
+@dataclass(frozen=True, eq=False)
+class GestureClip:
+    """One annotated gesture with its motion. Frames are at `fps`; times are the video's seconds."""
+
+    id: str
+    segment: str
+    type: str
+    start: float
+    end: float
+    motion: np.ndarray  # (T, 13, 3) float32 canonical root_rel_m, NaN where a joint is missing
+    fps: float
+    words: tuple[str, ...] = ()  # representative words (Imagistic)
+    concept: str = ""
+    sentence: tuple[str, ...] = ()  # the segment's transcript: the context the words are embedded in
+    word_positions: tuple[int, ...] = ()  # index in `sentence` of each entry of `words` (-1: not found)
+    missing_fraction: float = 0.0  # frames with a required joint missing, before filling
+    # the segment's motion just before and after the gesture (up to `context` frames each, gaps filled):
+    # smoothing and differences near the clip's ends see the real neighbouring motion, not a padded edge
+    before: np.ndarray | None = None
+    after: np.ndarray | None = None
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.motion.shape[0])
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What a library accepts (frames at the library rate)."""
+
+    min_frames: int = 10
+    max_frames: int = 250
+    max_missing_fraction: float = 0.2
+
+
+def reject_row(clip_or_id, reason: str, detail: str = "", *, segment: str = "", type: str = "",
+               kind: str = "gesture", n_frames: int = 0) -> dict:
+    if isinstance(clip_or_id, GestureClip):
+        c = clip_or_id
+        return {"id": c.id, "segment": c.segment, "type": c.type, "kind": kind, "reason": reason,
+                "detail": detail, "n_frames": c.n_frames}
+    return {"id": str(clip_or_id), "segment": segment, "type": type, "kind": kind, "reason": reason,
+            "detail": detail, "n_frames": int(n_frames)}
+
+
+def rejects_frame(rows: list[dict]) -> pd.DataFrame:
+    return pd.DataFrame(rows, columns=REJECT_COLUMNS).astype({"n_frames": "int64"})
+
+
+# -- motion helpers --------------------------------------------------------------------------------------------
+def fill_gaps(motion: np.ndarray) -> np.ndarray:
+    """Linear interpolation over time of every joint coordinate that has at least one observed frame;
+    held constant before the first and after the last observation. Joints never observed stay NaN."""
+    m = np.asarray(motion, dtype=np.float32).copy()
+    t = np.arange(m.shape[0])
+    flat = m.reshape(m.shape[0], -1)
+    for j in np.flatnonzero(np.isnan(flat).any(axis=0)):
+        ok = ~np.isnan(flat[:, j])
+        if ok.any():
+            flat[:, j] = np.interp(t, t[ok], flat[ok, j])
+    return flat.reshape(m.shape)
+
+
+def resample(motion: np.ndarray, n_frames: int) -> np.ndarray:
+    """Uniform linear resampling along time to n_frames (first and last frames kept)."""
+    m = np.asarray(motion, dtype=np.float32)
+    if m.shape[0] == n_frames:
+        return m.copy()
+    if m.shape[0] == 1:
+        return np.repeat(m, n_frames, axis=0)
+    x = np.linspace(0.0, m.shape[0] - 1, n_frames)
+    lo = np.floor(x).astype(np.int64).clip(0, m.shape[0] - 2)
+    w = (x - lo).reshape((-1,) + (1,) * (m.ndim - 1)).astype(np.float32)
+    return (m[lo] * (1 - w) + m[lo + 1] * w).astype(np.float32)
+
+
+def missing_fraction(motion: np.ndarray) -> float:
+    """Fraction of frames in which any required joint is missing."""
+    if motion.shape[0] == 0:
+        return 1.0
+    return float(np.isnan(motion[:, REQUIRED_JOINTS]).any(axis=(1, 2)).mean())
+
+
+_TOKEN = re.compile(r"[^\w']+")
+
+
+def normalise_word(w: str) -> str:
+    return _TOKEN.sub("", str(w).lower())
+
+
+def locate_words(words: tuple[str, ...], sentence: tuple[str, ...], times: np.ndarray | None = None,
+                 span: tuple[float, float] | None = None) -> tuple[int, ...]:
+    """Index of each representative word in the sentence (-1 when absent). With word times and the gesture
+    span, the occurrence nearest the span wins (a word spoken during the gesture beats an earlier one)."""
+    norm = [normalise_word(s) for s in sentence]
+    out = []
+    used: set[int] = set()
+    for w in words:
+        target = normalise_word(w)
+        hits = [i for i, s in enumerate(norm) if s == target and i not in used] or \
+               [i for i, s in enumerate(norm) if s == target]
+        if not hits:
+            out.append(-1)
+            continue
+        if times is not None and span is not None:
+            mid = times[hits]
+            gap = np.maximum(0.0, np.maximum(span[0] - mid[:, 1], mid[:, 0] - span[1]))
+            best = hits[int(np.argmin(gap))]
+        else:
+            best = hits[0]
+        used.add(best)
+        out.append(best)
+    return tuple(out)
+
+
+# -- reading ---------------------------------------------------------------------------------------------------
+def extract_clips(corpus, types: tuple[str, ...], fps: float = 25.0, stream: str = "3d",
+                  gestures: pd.DataFrame | None = None, progress: bool = True, context: int = 15
+                  ) -> tuple[list[GestureClip], list[dict]]:
+    """Cut every gesture of the given types out of an open corpus (tgt_dataset.corpus.Corpus); `gestures`
+    narrows its gestures table (e.g. to one annotation source).
+
+    Returns (clips with gaps filled, reject rows for gestures that have no usable motion)."""
+    g = corpus.gestures_df if gestures is None else gestures
+    g = g[g["type"].isin(types)]
+    clips: list[GestureClip] = []
+    rejects: list[dict] = []
+    by_segment = list(g.groupby("segment", sort=True))
+    w = corpus.words_df.sort_values(["segment", "index"])
+    transcripts = {sid: (tuple(str(t) for t in ws["text"]), ws[["start", "end"]].to_numpy(dtype=np.float64))
+                   for sid, ws in w.groupby("segment", sort=False)}
+    for sid, rows in tqdm(by_segment, desc="cutting gestures", unit="segment", disable=not progress, leave=False):
+        seq = corpus.poses(sid).get(stream)  # one npz read per segment
+        if seq is None:
+            for r in rows.itertuples(index=False):
+                rejects.append(reject_row(r.id, "no_pose", f"segment has no {stream!r} stream", segment=sid,
+                                          type=r.type))
+            continue
+        if seq.skeleton != "canonical" or seq.space != "root_rel_m" or seq.dims != 3:
+            raise InputError(corpus.path / corpus.segments_df.set_index("id").loc[sid, "pose_file"],
+                             f"stream {stream!r} must be canonical root_rel_m 3D, got {seq.skeleton} "
+                             f"{seq.space} {seq.dims}D", record=sid)
+        sentence, times = transcripts.get(sid, ((), np.zeros((0, 2))))
+        for r in rows.itertuples(index=False):
+            a = int(round((r.start - seq.start) * seq.fps))
+            b = int(round((r.end - seq.start) * seq.fps))
+            if a < 0 or b > seq.n_frames + 1 or b <= a:
+                rejects.append(reject_row(r.id, "outside_pose",
+                                          f"frames {a}-{b} outside the stream's 0-{seq.n_frames}",
+                                          segment=sid, type=r.type))
+                continue
+            b = min(b, seq.n_frames)
+            pad = int(round(context * seq.fps / fps))
+            a0, b1 = max(0, a - pad), min(seq.n_frames, b + pad)
+            raw = seq.positions[a0:b1]
+            missing = missing_fraction(seq.positions[a:b])
+            padded = fill_gaps(raw)
+            n_before, n_clip = a - a0, b - a
+            if seq.fps != fps:  # resample the padded stretch, then find the clip inside it again
+                scale = fps / seq.fps
+                n_before, n_clip = int(round(n_before * scale)), max(1, int(round(n_clip * scale)))
+                n_total = max(n_before + n_clip, int(round(raw.shape[0] * scale)))
+                padded = resample(padded, n_total) if not np.isnan(padded).all() else np.full(
+                    (n_total,) + raw.shape[1:], np.nan, np.float32)
+            words = tuple(str(w) for w in r.words)
+            concept = getattr(r, "concept", "") or ""
+            clips.append(GestureClip(
+                id=r.id, segment=sid, type=r.type, start=float(r.start), end=float(r.end),
+                motion=padded[n_before:n_before + n_clip], fps=float(fps), words=words, concept=str(concept),
+                sentence=sentence,
+                word_positions=locate_words(words, sentence, times, (float(r.start), float(r.end))),
+                missing_fraction=missing, before=padded[:n_before], after=padded[n_before + n_clip:]))
+    return clips, rejects
+
+
+def screen(clips: list[GestureClip], limits: Limits) -> tuple[list[GestureClip], list[dict]]:
+    """Keep clips within the length limits and with few enough missing frames; a reject row for each other."""
+    kept, rejects = [], []
+    for c in clips:
+        if c.n_frames < limits.min_frames:
+            rejects.append(reject_row(c, "too_short", f"{c.n_frames} frames < {limits.min_frames}"))
+        elif c.n_frames > limits.max_frames:
+            rejects.append(reject_row(c, "too_long", f"{c.n_frames} frames > {limits.max_frames}"))
+        elif c.missing_fraction > limits.max_missing_fraction or np.isnan(c.motion[:, REQUIRED_JOINTS]).any():
+            rejects.append(reject_row(c, "missing_joints", f"{c.missing_fraction:.0%} of frames miss an arm or "
+                                      f"torso joint (limit {limits.max_missing_fraction:.0%})"))
+        else:
+            kept.append(c)
+    return kept, rejects
+
+
+def select_source(gestures: pd.DataFrame, source: str) -> pd.DataFrame:
+    """Gestures of one annotation source. "auto": the crowd consensus (source "crowd:*") when the corpus has
+    it, else every gesture; "all": every gesture; otherwise sources equal to or starting with `source`."""
+    src = gestures["source"].astype(str)
+    if source == "all":
+        return gestures
+    if source == "auto":
+        crowd = src.str.startswith("crowd")
+        return gestures[crowd] if crowd.any() else gestures
+    return gestures[(src == source) | src.str.startswith(source + ":")]

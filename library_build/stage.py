@@ -1,0 +1,185 @@
+"""`tgt build-libraries`: an annotated 3D corpus -> the imagistic, beat and no-gesture libraries.
+
+    <out>/manifest.json            format, fps, skeleton, joints, libraries built with their counts, encoder
+    <out>/report.md                what was left out and why, per library
+    <out>/<library>/               imagistic | beat | no_gesture, each an artifact (_stage.json) with
+        entries.parquet, motion.npz, stats.json, rejects.parquet (+ imagistic: words.parquet, clusters.parquet,
+        embeddings.npz)
+
+The whole <out> is written atomically (artifact_writer); each library folder carries its own _stage.json so
+it validates on its own (`tgt validate <out>/beat`).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import fields
+from pathlib import Path
+
+from tgt_dataset.artifacts import artifact_writer, write_json
+from tgt_dataset.corpus import read_corpus
+from tgt_dataset.errors import TgtError
+from tgt_dataset.provenance import STAGE_FILE, file_manifest, stage_record
+from tgt_dataset.skeletons import CANONICAL
+
+from .beat import BeatParams, build_beat_library
+from .clips import Limits, extract_clips, screen, select_source
+from .imagistic import Embedder, ImagisticParams, TextEmbedder, build_imagistic_library
+from .library import FORMAT, MANIFEST, NAMES
+from .no_gesture import NoGestureParams, build_no_gesture_library
+
+log = logging.getLogger(__name__)
+
+TYPE_OF = {"imagistic": "Imagistic", "beat": "Beat", "no_gesture": "No-Gesture"}
+CONFIG_KEYS = {"corpus", "out", "library", "stream", "fps", "source", "encoder", "encoder_batch", "progress",
+               "limits", "beat", "imagistic", "energy"}
+COMMON_KEYS = {"work", "overwrite", "seed", "device", "workers", "log_level"}
+
+
+def build_libraries(corpus, out, libraries=NAMES, *, fps: float = 25.0, stream: str = "3d", source: str = "auto",
+                    limits: dict[str, Limits] | None = None, beat: BeatParams = BeatParams(),
+                    no_gesture: NoGestureParams = NoGestureParams(),
+                    imagistic: ImagisticParams = ImagisticParams(), encoder: str | None = None,
+                    embed: Embedder | None = None, device: str = "cpu", encoder_batch: int = 32,
+                    config: dict | None = None, overwrite: bool = False, progress: bool = True) -> dict:
+    """Build the named libraries from a corpus into `out`; returns {library: stats} (see stats.json).
+
+    embed: a `sentence words -> (n, d)` function to use instead of the encoder (the manifest then records
+    `encoder` as given, so queries must pass the same function to load_libraries)."""
+    libraries = tuple(libraries)
+    bad = [n for n in libraries if n not in NAMES]
+    if bad or not libraries:
+        raise TgtError(f"unknown library {', '.join(bad) or '(none)'}; expected all or one of {', '.join(NAMES)}")
+    limits = {n: (limits or {}).get(n, Limits()) for n in libraries}
+    corp = read_corpus(resolve_corpus(corpus))
+    gestures = select_source(corp.gestures_df, source)
+    log.info("%s: %d gestures (source %s) of which %s", corp.path, len(gestures), source,
+             ", ".join(f"{(gestures['type'] == TYPE_OF[n]).sum()} {n}" for n in libraries))
+    clips, cut_rejects = extract_clips(corp, tuple(TYPE_OF[n] for n in libraries), fps, stream, gestures, progress)
+    built = {}
+    for name in libraries:
+        mine = [c for c in clips if c.type == TYPE_OF[name]]
+        kept, rejects = screen(mine, limits[name])
+        rejects = [r for r in cut_rejects if r["type"] == TYPE_OF[name]] + rejects
+        log.info("%s: %d of %d gestures pass screening", name, len(kept), len(mine) + len(
+            [r for r in cut_rejects if r["type"] == TYPE_OF[name]]))
+        if name == "beat":
+            built[name] = build_beat_library(kept, beat, rejects)
+        elif name == "no_gesture":
+            built[name] = build_no_gesture_library(kept, no_gesture, rejects)
+        else:
+            if embed is None:
+                embed = TextEmbedder(encoder, device, encoder_batch)
+            built[name] = build_imagistic_library(kept, embed, imagistic, rejects, progress)
+        built[name].stats["limits"] = vars(limits[name])
+    inputs = {"corpus": corp.path}
+    with artifact_writer(out, "build-libraries", inputs=inputs, config=config, overwrite=overwrite) as w:
+        for name, lib in built.items():
+            lib.write(w, name)
+            sub = w.path / name
+            write_json(sub / STAGE_FILE, stage_record(f"build-libraries:{name}", inputs, config or {},
+                                                      _counts(lib.stats), file_manifest(sub)))
+        manifest = {
+            "format": FORMAT, "fps": float(fps), "skeleton": "canonical", "space": "root_rel_m",
+            "joints": list(CANONICAL.joint_names), "encoder": encoder, "stream": stream, "source": source,
+            "libraries": {n: _counts(b.stats) for n, b in built.items()},
+        }
+        w.write_json(MANIFEST, manifest)
+        (w.file("report.md")).write_text(report(built))
+        w.counts.update({f"{n}_entries": b.stats["entries"] for n, b in built.items()})
+    return {n: b.stats for n, b in built.items()}
+
+
+def resolve_corpus(path) -> Path:
+    """A corpus artifact, or a folder holding one in corpus/ (a `tgt synth` output, which has its own
+    _stage.json at the top, so read_corpus does not look inside)."""
+    p = Path(path)
+    if not (p / "segments.parquet").is_file() and (p / "corpus" / "segments.parquet").is_file():
+        return p / "corpus"
+    return p
+
+
+def _counts(stats: dict) -> dict:
+    out = {"entries": stats["entries"], "rejected": int(sum(stats["rejects"].values()))}
+    if stats["library"] == "imagistic":
+        out.update(clusters=stats["clusters"], word_entries=stats["word_entries"])
+    return out
+
+
+def report(built: dict) -> str:
+    lines = ["# What the libraries left out", ""]
+    for name, lib in built.items():
+        s = lib.stats
+        lines += [f"## {name}", "", f"{s['entries']} entries kept; {len(lib.rejects)} left out.", ""]
+        if len(lib.rejects):
+            lines += ["| kind | reason | count | example |", "|---|---|---|---|"]
+            for (kind, reason), g in lib.rejects.groupby(["kind", "reason"]):
+                ex = g.iloc[0]
+                lines.append(f"| {kind} | {reason} | {len(g)} | {ex['id']}: {ex['detail']} |")
+            lines.append("")
+    return "\n".join(lines) + "\n"
+
+
+def summary_line(stats: dict) -> str:
+    """`imagistic <n> in <k> clusters, beat <n>, no-gesture <n>` (the parts built), then `, purity <p>` when
+    the imagistic gestures carry ground-truth concepts."""
+    parts = []
+    if "imagistic" in stats:
+        parts.append(f"imagistic {stats['imagistic']['entries']} in {stats['imagistic']['clusters']} clusters")
+    if "beat" in stats:
+        parts.append(f"beat {stats['beat']['entries']}")
+    if "no_gesture" in stats:
+        parts.append(f"no-gesture {stats['no_gesture']['entries']}")
+    line = ", ".join(parts)
+    agree = stats.get("imagistic", {}).get("agreement")
+    if agree:
+        line += f", purity {agree['purity']:.3f}"
+    return line
+
+
+# -- CLI -------------------------------------------------------------------------------------------------------
+def _params(cls, values: dict | None, what: str, **extra):
+    values = dict(values or {})
+    names = {f.name for f in fields(cls)}
+    unknown = set(values) - names
+    if unknown:
+        raise TgtError(f"build-libraries: unknown {what} option(s) {', '.join(sorted(unknown))}; "
+                       f"accepted: {', '.join(sorted(names - set(extra)))}")
+    values.update(extra)
+    return cls(**values)
+
+
+def limits_from_config(cfg: dict, fps: float) -> dict[str, Limits]:
+    out = {}
+    for name, lim in (cfg.get("limits") or {}).items():
+        if name not in NAMES:
+            raise TgtError(f"build-libraries: limits for unknown library {name!r}; expected {', '.join(NAMES)}")
+        unknown = set(lim) - {"min_seconds", "max_seconds", "max_missing"}
+        if unknown:
+            raise TgtError(f"build-libraries: unknown limits.{name} option(s) {', '.join(sorted(unknown))}")
+        out[name] = Limits(min_frames=int(round(float(lim["min_seconds"]) * fps)),
+                           max_frames=int(round(float(lim["max_seconds"]) * fps)),
+                           max_missing_fraction=float(lim["max_missing"]))
+    return out
+
+
+def build_libraries_command(cfg: dict) -> None:
+    unknown = set(cfg) - CONFIG_KEYS - COMMON_KEYS
+    if unknown:
+        raise TgtError(f"build-libraries: unknown option(s) {', '.join(sorted(unknown))}; "
+                       f"accepted: {', '.join(sorted(CONFIG_KEYS))}")
+    fps = float(cfg["fps"])
+    which = str(cfg["library"])
+    libraries = NAMES if which == "all" else tuple(w.strip() for w in which.split(","))
+    energy = dict(cfg.get("energy") or {})
+    img = dict(cfg.get("imagistic") or {})
+    stats = build_libraries(
+        Path(cfg["corpus"]), Path(cfg["out"]), libraries, fps=fps, stream=str(cfg["stream"]),
+        source=str(cfg["source"]), limits=limits_from_config(cfg, fps),
+        beat=_params(BeatParams, dict(cfg.get("beat") or {}, **energy), "beat"),
+        no_gesture=_params(NoGestureParams, energy, "energy"),
+        imagistic=_params(ImagisticParams, img, "imagistic", seed=int(cfg["seed"])),
+        encoder=cfg.get("encoder"), device=str(cfg.get("device", "cpu")),
+        encoder_batch=int(cfg.get("encoder_batch", 32)), config=cfg, overwrite=bool(cfg["overwrite"]), progress=bool(cfg["progress"]))
+    print(f"wrote {cfg['out']}")
+    print(summary_line(stats))

@@ -1,0 +1,56 @@
+import numpy as np
+import pandas as pd
+
+from library_build.clips import (GestureClip, Limits, fill_gaps, locate_words, missing_fraction, resample, screen,
+                                 select_source)
+
+
+def clip(n, missing_rows=(), id="g"):
+    m = np.zeros((n, 13, 3), np.float32) + np.arange(n, dtype=np.float32)[:, None, None]
+    raw = m.copy()
+    raw[list(missing_rows), 7] = np.nan
+    return GestureClip(id=id, segment="s", type="Beat", start=0.0, end=n / 25, motion=fill_gaps(raw), fps=25.0,
+                       missing_fraction=missing_fraction(raw))
+
+
+def test_fill_gaps_interpolates_inside_and_holds_at_edges():
+    m = np.arange(6, dtype=np.float32).reshape(6, 1, 1).repeat(3, axis=2)
+    m[[0, 2, 3]] = np.nan
+    out = fill_gaps(m)
+    assert out[:, 0, 0].tolist() == [1, 1, 2, 3, 4, 5]
+    allnan = np.full((4, 1, 3), np.nan, np.float32)
+    assert np.isnan(fill_gaps(allnan)).all()  # never observed stays missing
+
+
+def test_resample_keeps_ends_and_is_linear():
+    m = np.arange(5, dtype=np.float32).reshape(5, 1, 1)
+    out = resample(m, 9)
+    assert out.shape == (9, 1, 1)
+    assert np.allclose(out[:, 0, 0], np.linspace(0, 4, 9))
+
+
+def test_locate_words_prefers_the_occurrence_during_the_gesture():
+    sentence = ("the", "Ball,", "went", "to", "the", "ball")
+    times = np.array([[0, 1], [1, 2], [2, 3], [3, 4], [4, 5], [5, 6]], float)
+    assert locate_words(("ball",), sentence, times, (5.0, 6.0)) == (5,)
+    assert locate_words(("ball",), sentence, times, (0.5, 1.5)) == (1,)
+    assert locate_words(("the", "the"), sentence) == (0, 4)  # each occurrence used once
+    assert locate_words(("cat",), sentence) == (-1,)
+
+
+def test_screen_gives_each_reject_its_reason():
+    clips = [clip(30, id="ok"), clip(5, id="short"), clip(400, id="long"), clip(30, range(0, 30, 2), id="holes")]
+    kept, rejects = screen(clips, Limits(min_frames=10, max_frames=250, max_missing_fraction=0.2))
+    assert [c.id for c in kept] == ["ok"]
+    assert {r["id"]: r["reason"] for r in rejects} == {"short": "too_short", "long": "too_long",
+                                                      "holes": "missing_joints"}
+    assert all(r["detail"] for r in rejects)
+
+
+def test_select_source_prefers_the_crowd_consensus():
+    g = pd.DataFrame({"source": ["ground_truth", "crowd:dawid_skene", "crowd:dawid_skene"], "id": ["a", "b", "c"]})
+    assert select_source(g, "auto")["id"].tolist() == ["b", "c"]
+    assert select_source(g, "all")["id"].tolist() == ["a", "b", "c"]
+    assert select_source(g, "crowd")["id"].tolist() == ["b", "c"]
+    assert select_source(g, "ground_truth")["id"].tolist() == ["a"]
+    assert select_source(g[g.source == "ground_truth"], "auto")["id"].tolist() == ["a"]
