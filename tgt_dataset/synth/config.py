@@ -1,0 +1,154 @@
+"""Typed parameters of `tgt synth` (configs/synth.yaml documents each key). Unknown keys fail loudly."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, fields, is_dataclass
+
+from ..errors import TgtError
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    p_concept: float = 0.7  # probability a sentence mentions an imagistic concept
+    # P(type | chunk kind) as [Beat, Imagistic, No-Gesture]; the speaker's expressiveness shifts these
+    types_concept: tuple[float, float, float] = (0.12, 0.84, 0.04)
+    types_content: tuple[float, float, float] = (0.75, 0.0, 0.25)
+    types_filler: tuple[float, float, float] = (0.35, 0.0, 0.65)
+    beat_merge: float = 0.2  # probability two adjacent Beat chunks form one (longer) beat gesture
+    min_beat_s: float = 0.8  # shorter beat spans join a neighbour
+    max_beat_s: float = 2.4  # longer beat spans are split in two with probability p_split_beat
+    p_split_beat: float = 0.8
+    min_rest_s: float = 0.5  # shorter no-gesture spans join a neighbour
+    imagistic_lead_s: float = 0.45  # room kept before the concept word for the preparation
+    imagistic_tail_s: float = 0.5  # room kept after the concept word for hold and retraction
+    # phase durations, seconds: lognormal medians and sigmas (then fitted into the span)
+    prep_median: float = 0.64
+    hold_median: float = 0.55
+    retraction_median: float = 0.47
+    phase_sigma: float = 0.25
+    p_hold: float = 0.7  # probability an imagistic stroke is followed by a post-stroke hold
+    p_beat_hold: float = 0.45
+    drift_cm: float = 0.8  # slow idiosyncratic hand drift
+    max_hits: int = 12  # beat strokes per beat gesture at most
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    width: int = 1280
+    height: int = 720
+    distance_m: tuple[float, float] = (2.0, 5.0)
+    yaw_deg: float = 15.0  # |camera yaw| at most (speaker turned relative to the camera)
+    elevation_deg: tuple[float, float] = (-3.0, 8.0)
+    roll_deg: float = 1.5
+    shoulder_px: tuple[float, float] = (130.0, 300.0)  # shoulder width on screen; sets the focal length
+    nose_y_px: tuple[float, float] = (140.0, 260.0)  # where the nose sits vertically (TED upper-body framing)
+    offset_x_px: float = 220.0  # speaker off centre by up to this many pixels
+    walk_m: float = 0.25  # slow drift of the speaker on stage (lateral, metres)
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    jitter: float = 0.008  # Gaussian jitter, fraction of the on-screen shoulder width
+    bias: float = 0.01  # slow (correlated) error, fraction of the shoulder width
+    blur: float = 0.02  # extra wrist jitter per m/s of wrist speed, fraction of the shoulder width
+    conf_threshold: float = 0.05  # joints under this confidence are written as 0,0,0
+    p_drop: float = 0.015  # per frame and arm joint: start of a dropout burst
+    p_swap: float = 0.004  # per frame: left/right arm labels swapped (bursts of 1-3 frames)
+    p_no_person: float = 0.003  # per frame: the speaker is not detected at all
+    p_extra_talk: float = 0.35  # probability a talk shows audience heads / a second person at times
+    extra_frames: float = 0.08  # in such talks, fraction of frames with extra people
+
+
+@dataclass(frozen=True)
+class CrowdConfig:
+    workers: int = 0  # size of the worker pool; 0 = automatic (about one worker per 2.5 clips, at least 12)
+    assignments: tuple[int, int] = (3, 5)  # workers per clip (inclusive range)
+    spammer_frac: float = 0.08
+    new_worker_frac: float = 0.12  # workers with fewer than 100 approved tasks
+    low_rate_frac: float = 0.06  # workers with an approval rate under 90%
+    attention_clips: int = 0  # 0 = automatic: max(2, 4% of the clips)
+    accuracy: tuple[float, float] = (0.68, 0.95)  # range of a good worker's per-type accuracy
+    boundary_sigma_s: tuple[float, float] = (0.05, 0.3)
+    p_merge: float = 0.12  # per boundary: a worker merges two spans into one
+    p_skip: float = 0.05  # per span: a worker leaves it unlabelled
+    reject_spammer: float = 0.6  # probability a spammer's assignment was rejected
+    reject_other: float = 0.01
+    pending: float = 0.15  # fraction of assignments still "Submitted" (not yet reviewed)
+    reward: str = "$0.25"
+    batch_id: int = 0  # 0 = derived from the seed
+    start_date: tuple[int, int, int] = (2021, 3, 8)  # batch creation date (year, month, day), Pacific time
+
+
+@dataclass(frozen=True)
+class SynthConfig:
+    talks: int = 3
+    seed: int = 0
+    clips_per_talk: int = 6
+    sentences_per_clip: tuple[int, int] = (2, 4)
+    fps: float = 25.0
+    gap_s: tuple[float, float] = (0.4, 1.6)  # silence between clips
+    speaker_repeat: float = 0.05  # probability a talk reuses an earlier talk's speaker
+    splits: tuple[float, float, float] = (0.8, 0.1, 0.1)  # train / val / test by speaker
+    tts: str = "espeak"
+    voice: str = "en-us"
+    video: bool = False
+    video_scale: float = 0.5
+    motion: MotionConfig = field(default_factory=MotionConfig)
+    camera: CameraConfig = field(default_factory=CameraConfig)
+    detector: DetectorConfig = field(default_factory=DetectorConfig)
+    crowd: CrowdConfig = field(default_factory=CrowdConfig)
+
+    def to_json(self) -> dict:
+        return asdict(self)
+
+
+def _build(cls, values: dict, where: str):
+    if not isinstance(values, dict):
+        raise TgtError(f"synth config: {where or 'the config'} must be a mapping, got {type(values).__name__}")
+    known = {f.name: f for f in fields(cls)}
+    unknown = sorted(set(values) - set(known))
+    if unknown:
+        names = ", ".join((where + "." if where else "") + k for k in unknown)
+        raise TgtError(f"synth config: unknown key(s) {names}; "
+                       f"known: {', '.join(sorted(known))}")
+    kw = {}
+    defaults = cls()
+    for name, value in values.items():
+        default = getattr(defaults, name)
+        key = f"{where}.{name}" if where else name
+        if is_dataclass(default):
+            kw[name] = _build(type(default), value, key)
+        elif isinstance(default, tuple):
+            if not isinstance(value, (list, tuple)) or len(value) != len(default):
+                raise TgtError(f"synth config: {key} must be a list of {len(default)} values, got {value!r}")
+            kw[name] = tuple(type(d)(v) for d, v in zip(default, value))
+        elif isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise TgtError(f"synth config: {key} must be true or false, got {value!r}")
+            kw[name] = value
+        else:
+            try:
+                kw[name] = type(default)(value)
+            except (TypeError, ValueError):
+                raise TgtError(f"synth config: {key} must be {type(default).__name__}, got {value!r}") from None
+    return cls(**kw)
+
+
+def make_config(**values) -> SynthConfig:
+    cfg = _build(SynthConfig, values, "")
+    if cfg.talks < 1:
+        raise TgtError(f"synth config: talks must be at least 1, got {cfg.talks}")
+    if cfg.clips_per_talk < 1:
+        raise TgtError(f"synth config: clips_per_talk must be at least 1, got {cfg.clips_per_talk}")
+    lo, hi = cfg.sentences_per_clip
+    if not 1 <= lo <= hi:
+        raise TgtError(f"synth config: sentences_per_clip must be [min, max] with 1 <= min <= max, got {[lo, hi]}")
+    if cfg.fps != 25.0:
+        raise TgtError("synth config: fps must be 25 (the TED videos' rate the formats assume)")
+    a, b = cfg.crowd.assignments
+    if not 1 <= a <= b:
+        raise TgtError(f"synth config: crowd.assignments must be [min, max] with 1 <= min <= max, got {[a, b]}")
+    if abs(sum(cfg.splits) - 1.0) > 1e-6 or min(cfg.splits) < 0:
+        raise TgtError("synth config: splits must be three non-negative fractions summing to 1, "
+                       f"got {list(cfg.splits)}")
+    return cfg
