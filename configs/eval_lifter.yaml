@@ -1,0 +1,18 @@
+defaults:
+  - common
+  - _self_
+# tgt eval lifter: project 3D motion through held-out virtual cameras, lift it back, print MPJPE and P-MPJPE
+# (mm, per joint and mean) beside a constant mean pose and "2D + mean depth". Last line: MPJPE <mm> P-MPJPE <mm>
+lifter: ${work}/models/lifter  # a folder written by `tgt train lifter`
+input: ${work}/synth/corpus    # a corpus artifact (its `stream`) or a 3D file: .bvh, .csv (Kinect v2),
+                               # .npz (Human3.6M); a list [a,b] scores them together
+stream: 3d                     # pose stream of a corpus input
+camera_seed: 20240             # held-out cameras: drawn from this seed, not the training one
+cameras: {}                    # override some of the lifter's training camera ranges, e.g. cameras.yaw_deg=[-10,10]
+max_poses: 20000               # evaluate at most this many poses (evenly spaced)
+max_fps: 25                    # thin high-rate mocap to about this rate first
+noisy: false                   # false: exact projected 2D (Martinez's protocol); true: the training noise
+upper_body: false              # true: pelvis and hips hidden from the lifter (the TED upper-body mode)
+out: null                      # optional folder for metrics.json + per_joint.parquet
+xy_from_2d: null               # null: as the lifter was trained; true/false overrides (x, y of seen joints from the 2D)
+threads: 0                     # torch CPU threads; 0 = torch's default (one per core). 1 is faster on a busy machine

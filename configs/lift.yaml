@@ -1,0 +1,22 @@
+defaults:
+  - common
+  - _self_
+# tgt lift: a corpus's detector 2D -> a corpus with lifted 3D ("3d", canonical, root_rel_m), report.parquet
+# and kinect/<segment>.csv for LabanEditor.
+corpus: ${work}/corpus         # corpus artifact with a 2D stream (openpose_body25, openpose_coco18, yoon_8, canonical)
+lifter: ${work}/models/lifter  # a folder written by `tgt train lifter`
+out: ${work}/corpus3d          # the lifted corpus (everything else carried over; an existing "3d" kept as "3d_input")
+stream: 2d                     # the 2D pose stream to lift
+kinect: true                   # also write kinect/<segment>.csv (Kinect v2 joint CSV, ms timestamps)
+kinect_depth_m: 2.5            # where the pelvis sits in front of the virtual Kinect, metres
+min_confidence: 0.05           # 2D joints at or below this confidence count as missing
+upper_body_threshold: 0.5      # mean pelvis/hip confidence over a clip below this: legs from the mean pose
+max_gap: 12                    # frames: longer 2D gaps are not interpolated (the lifter fills them)
+outlier_sigma: 2.0             # outliers: beyond n sigma of an exponentially weighted mean (2D and 3D) ...
+outlier_span: 20               # ... of this span in frames ...
+outlier_min_2d: 0.25           # ... and further than this many neck-to-shoulder lengths (2D) ...
+outlier_min_3d_m: 0.06         # ... or this many metres (3D) from it
+smooth_window: 5               # Savitzky-Golay window (order 2) on the lifted 3D; 0 or 1 = off
+batch_size: 4096               # poses per network call
+xy_from_2d: null               # null: as the lifter was trained; true/false overrides (x, y of seen joints from the 2D)
+threads: 0                     # torch CPU threads; 0 = torch's default (one per core). 1 is faster on a busy machine

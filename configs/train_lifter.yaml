@@ -1,0 +1,57 @@
+defaults:
+  - common
+  - _self_
+# tgt train lifter: learn 2D -> 3D from 3D motion seen through random TED-like virtual cameras.
+data:                 # 3D corpus artifacts to train on (their `stream`), e.g. data=[dirA,dirB]
+  - ${work}/synth/corpus
+out: ${work}/models/lifter   # the lifter folder: model.pt, lifter.json, loss.png, history.json, _stage.json
+stream: 3d            # pose stream holding the 3D motion (any skeleton mappable to canonical)
+split_by: speaker     # speaker | video | segment: validation holds out whole speakers (or videos / segments)
+val_fraction: 0.2     # share of the speakers (videos, segments) held out for validation and early stopping
+# network (Martinez et al. 2017)
+hidden: 1024          # units per layer
+blocks: 2             # residual blocks of 2 x [Linear + BatchNorm + ReLU + Dropout]
+dropout: 0.5
+max_norm: 1.0         # max L2 norm of each weight row, enforced after every step (0 = off)
+linear_skip: false    # extra linear 2D -> 3D path beside the network (not in the paper; see docs/lifting.md)
+residual: true        # predict the correction to "x, y from the 2D, depth from the mean pose" (not in the paper)
+xy_from_2d: true      # at use, x, y of joints seen in 2D come from the 2D, only depth from the network (not in the paper)
+# optimisation
+lr: 1.0e-3            # Adam learning rate
+lr_decay: 0.96        # multiplied in every decay_steps steps
+decay_steps: 2000
+batch_size: 64
+steps_per_epoch: 500  # an "epoch" is this many batches of freshly projected poses
+max_epochs: 40
+patience: 5           # early stopping: epochs without a better validation MPJPE
+min_delta_mm: 0.1     # improvement that resets the patience
+val_poses: 4000       # fixed validation views (one camera each)
+stat_poses: 20000     # views drawn to compute the input/output z-score statistics
+max_fps: 25           # high-rate mocap (BVH at 120 fps) is thinned to about this rate
+cameras:              # TED-like virtual cameras around a speaker facing +z; each a [low, high] range
+  distance_m: [2.0, 5.0]        # eye to look-at point, horizontally
+  height_m: [0.2, 0.9]          # eye height above the pelvis
+  target_height_m: [0.25, 0.55] # look-at point above the pelvis (about the chest)
+  lateral_m: [-0.4, 0.4]        # look-at point sideways: the speaker off the image centre
+  yaw_deg: [-40.0, 40.0]        # camera azimuth around the speaker (0 = straight in front)
+  roll_deg: [-3.0, 3.0]
+  focal_px: [1000.0, 3000.0]    # focal length in pixels at 1280x720
+noise:                # detector-like corruption of the projected 2D
+  jitter_px: 3.0        # per-pose Gaussian sigma drawn from U(0, jitter_px)
+  drop_prob: 0.05       # each joint missing (neck and shoulders never: the normaliser needs them)
+  face_drop_prob: 0.25  # head (needs both ears) and nose missing, each
+  swap_prob: 0.02       # left/right elbows and wrists exchanged
+  upper_body_prob: 0.3  # legs out of frame: pelvis and hips missing (the upper-body mode)
+augment:              # 3D variation of each training pose before projection
+  mirror_prob: 0.5      # left/right mirror
+  bone_scale: 0.06      # each limb bone group (shoulders, upper arms, forearms) scaled by U(1-s, 1+s)
+  trunk_scale: 0.25     # each trunk bone group (spine, neck, head, hips) scaled by U(1-s, 1+s): rigs differ most here
+  body_scale: 0.1       # whole body scaled by U(1-s, 1+s)
+  free_arm_prob: 0.25   # each arm given a new random pose anywhere it can reach (hanging, behind, overhead)
+  arm_prob: 0.5         # each other arm varied with this probability ...
+  arm_deg: 50.0         # ... rotated about the shoulder by up to this
+  forearm_deg: 40.0     # ... and the forearm about the elbow by up to this
+  lean_deg: 8.0         # upper body tilted forward/back and sideways by up to this
+  joint_offset_m: 0.05  # each trunk joint moved on its own by up to this (arms 30%, vertical 1.5x): rigs and
+                        # detectors place "the neck" or "the hips" differently, which must not read as depth
+threads: 0                     # torch CPU threads; 0 = torch's default (one per core). 1 is faster on a busy machine

@@ -1,0 +1,80 @@
+import numpy as np
+
+from tgt_dataset.lifting.augment import NO_AUGMENT, Augment, augment_poses, mirror, rotation_matrices, scale_bones
+from tgt_dataset.skeletons import CANONICAL
+
+from .conftest import gesture_motion
+
+J = CANONICAL.index
+
+
+def _len(p, a, b):
+    return np.linalg.norm(p[:, J(a)] - p[:, J(b)], axis=-1)
+
+
+def test_rotation_matrices_are_rotations():
+    r = rotation_matrices(np.random.default_rng(0).normal(size=(10, 3)), np.linspace(0, 3, 10))
+    np.testing.assert_allclose(r @ r.transpose(0, 2, 1), np.broadcast_to(np.eye(3), r.shape), atol=1e-12)
+    np.testing.assert_allclose(np.linalg.det(r), 1.0)
+    z = rotation_matrices(np.array([[0.0, 0.0, 1.0]]), np.array([np.pi / 2]))
+    np.testing.assert_allclose(z[0] @ [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], atol=1e-12)
+
+
+def test_mirror_swaps_sides_and_is_an_involution():
+    p = gesture_motion(1.0, seed=1).astype(np.float64)
+    m = mirror(p)
+    np.testing.assert_allclose(m[:, J("l_wrist")], p[:, J("r_wrist")] * [-1, 1, 1])
+    np.testing.assert_allclose(mirror(m), p)
+
+
+def test_scale_bones_scales_each_bone_and_keeps_directions():
+    p = gesture_motion(1.0, seed=2).astype(np.float64)
+    f = np.ones((len(p), 13))
+    f[:, J("l_wrist")] = 2.0
+    q = scale_bones(p, f)
+    np.testing.assert_allclose(_len(q, "l_wrist", "l_elbow"), 2 * _len(p, "l_wrist", "l_elbow"))
+    np.testing.assert_allclose(q[:, J("r_wrist")], p[:, J("r_wrist")])
+    np.testing.assert_allclose(scale_bones(p, np.ones((len(p), 13))), p)
+
+
+def test_arm_reposing_keeps_bone_lengths():
+    p = gesture_motion(2.0, seed=3).astype(np.float64)
+    aug = Augment(mirror_prob=0.0, bone_scale=0.0, trunk_scale=0.0, body_scale=0.0, free_arm_prob=0.0, arm_prob=1.0,
+                  lean_deg=0.0, joint_offset_m=0.0)
+    q = augment_poses(p, np.random.default_rng(0), aug)
+    assert np.abs(q - p).max() > 0.05
+    for a, b in (("l_elbow", "l_shoulder"), ("l_wrist", "l_elbow"), ("r_wrist", "r_elbow")):
+        np.testing.assert_allclose(_len(q, a, b), _len(p, a, b), atol=1e-9)
+    np.testing.assert_allclose(q[:, J("neck")], p[:, J("neck")])
+
+
+def test_no_augment_is_identity_and_seeded():
+    p = gesture_motion(1.0, seed=4).astype(np.float64)
+    np.testing.assert_allclose(augment_poses(p, np.random.default_rng(0), NO_AUGMENT), p)
+    a = augment_poses(p, np.random.default_rng(5), Augment())
+    b = augment_poses(p, np.random.default_rng(5), Augment())
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_allclose(a[:, J("pelvis")], 0.0, atol=1e-12)
+
+
+def test_joint_offsets_are_symmetric_and_bounded():
+    from tgt_dataset.lifting.augment import offset_joints
+    p = np.zeros((50, 13, 3))
+    q = offset_joints(p, np.random.default_rng(0), 0.05)
+    np.testing.assert_allclose(q[:, J("r_shoulder")], q[:, J("l_shoulder")] * [-1, 1, 1])
+    np.testing.assert_allclose(q[:, [J("neck"), J("head"), J("pelvis")], 0], 0.0)
+    assert np.abs(q[..., 1]).max() <= 0.075 + 1e-12 and np.abs(q[:, J("neck"), 1]).max() > 0.03
+    assert np.abs(q[:, J("l_wrist")]).max() <= 0.3 * 0.075 + 1e-12
+
+
+def test_free_arm_covers_hanging_to_overhead_with_the_same_bones():
+    from tgt_dataset.lifting.augment import free_arm
+    p = np.repeat(gesture_motion(0.04, seed=6).astype(np.float64), 2000, axis=0)
+    q = free_arm(p, "l", np.random.default_rng(0))
+    np.testing.assert_allclose(_len(q, "l_elbow", "l_shoulder"), _len(p, "l_elbow", "l_shoulder"))
+    np.testing.assert_allclose(_len(q, "l_wrist", "l_elbow"), _len(p, "l_wrist", "l_elbow"))
+    np.testing.assert_allclose(q[:, J("r_wrist")], p[:, J("r_wrist")])
+    up = q[:, J("l_elbow")] - q[:, J("l_shoulder")]
+    elev = np.degrees(np.arccos(-up[:, 1] / np.linalg.norm(up, axis=-1)))
+    assert elev.min() < 20 and elev.max() > 150  # hanging ... overhead
+    assert (up[:, 2] < 0).mean() > 0.1 and (up[:, 2] > 0).mean() > 0.5  # some behind the body, most in front

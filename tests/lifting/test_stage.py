@@ -1,0 +1,107 @@
+"""The three commands end to end through the lead's CLI (config composition included)."""
+
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from tgt_dataset.cli import compose_config
+from tgt_dataset.corpus import read_corpus
+from tgt_dataset.errors import ArtifactExistsError, TgtError
+from tgt_dataset.lifting.stage import eval_lifter_command, lift_command, train_lifter_command
+from tgt_dataset.validate import validate_artifact
+
+TINY_CLI = ["hidden=64", "steps_per_epoch=40", "max_epochs=3", "patience=2", "val_poses=300", "stat_poses=2000",
+            "threads=1"]
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory, motion_corpus):
+    out = tmp_path_factory.mktemp("stage") / "lifter"
+    cfg = compose_config("train_lifter", [f"data=[{motion_corpus}]", f"out={out}", *TINY_CLI])
+    return cfg, out
+
+
+def test_train_lifter_command(trained, capsys):
+    cfg, out = trained
+    train_lifter_command(cfg)
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert re.fullmatch(r"trained lifter: [\d,]+ parameters, best val MPJPE [\d.]+ mm at epoch \d+ of \d+ "
+                        r"\(\d+ s\) -> .*lifter", last)
+    for f in ("model.pt", "lifter.json", "loss.png", "history.json", "_stage.json"):
+        assert (out / f).is_file()
+    assert validate_artifact(out) == []
+    with pytest.raises(ArtifactExistsError):
+        train_lifter_command(cfg)
+
+
+def test_lift_command(trained, corpus_2d, tmp_path, capsys):
+    _, lifter = trained
+    if not (lifter / "model.pt").exists():
+        pytest.skip("needs test_train_lifter_command first")
+    out = tmp_path / "c3d"
+    lift_command(compose_config("lift", [f"corpus={corpus_2d}", f"lifter={lifter}", f"out={out}", "threads=1"]))
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert re.fullmatch(r"lifted 2 segments, 200 frames \(0 upper-body\), [\d.]+% joints filled, "
+                        r"reprojection [\d.]+ px -> .*c3d", last)
+    c = read_corpus(out)
+    assert validate_artifact(out) == []
+    sid = c.segment_ids[0]
+    assert set(c.streams(sid)) == {"2d", "3d", "3d_input"}  # the corpus's own 3D kept beside the lifted one
+    seq = c.pose(sid, "3d")
+    assert seq.skeleton == "canonical" and seq.space == "root_rel_m" and seq.positions.shape == (100, 13, 3)
+    assert seq.filled is not None and seq.confidence is not None
+    rep = pd.read_parquet(out / "report.parquet")
+    assert {"segment", "filled_joints", "reprojection_px", "outliers", "upper_body",
+            "truth_p_mpjpe_mm"} <= set(rep.columns)
+    assert np.isfinite(rep["truth_p_mpjpe_mm"]).all() and (rep["truth_p_mpjpe_mm"] < 150).all()
+    assert sorted(p.name for p in (out / "kinect").iterdir()) == ["talk0_0.csv", "talk1_0.csv"]
+
+
+def test_eval_lifter_command(trained, motion_corpus, tmp_path, capsys):
+    _, lifter = trained
+    if not (lifter / "model.pt").exists():
+        pytest.skip("needs test_train_lifter_command first")
+    out = tmp_path / "eval"
+    eval_lifter_command(compose_config("eval_lifter", [f"lifter={lifter}", f"input={motion_corpus}",
+                                                       "max_poses=400", f"out={out}", "threads=1"]))
+    text = capsys.readouterr().out.strip().splitlines()
+    assert re.fullmatch(r"MPJPE [\d.]+ P-MPJPE [\d.]+", text[-1])
+    assert any(line.startswith("l_wrist") for line in text) and any("mean pose" in line for line in text)
+    assert (out / "metrics.json").is_file() and (out / "per_joint.parquet").is_file()
+
+
+def test_eval_rejects_unknown_inputs(trained, tmp_path):
+    _, lifter = trained
+    bad = tmp_path / "motion.txt"
+    bad.write_text("x")
+    cfg = compose_config("eval_lifter", [f"lifter={lifter}", f"input={bad}"])
+    with pytest.raises(TgtError, match="unknown 3D input"):
+        eval_lifter_command(cfg)
+
+
+def test_unknown_option_fails_loudly(motion_corpus):
+    cfg = compose_config("train_lifter", [f"data=[{motion_corpus}]"])
+    cfg["hiddne"] = 3
+    with pytest.raises(TgtError, match="unknown option"):
+        train_lifter_command(cfg)
+
+
+def test_lift_refuses_a_corpus_without_2d(trained, motion_corpus, tmp_path):
+    _, lifter = trained
+    if not (lifter / "model.pt").exists():
+        pytest.skip("needs test_train_lifter_command first")
+    with pytest.raises(TgtError, match="no segment has a 2D"):
+        lift_command(compose_config("lift", [f"corpus={motion_corpus}", f"lifter={lifter}", f"out={tmp_path / 'x'}"]))
+
+
+def test_same_data_and_seed_give_the_same_lifter_bytes(motion_corpus, tmp_path):
+    outs = []
+    for i in range(2):
+        out = tmp_path / f"l{i}"
+        cli = [f"data=[{motion_corpus}]", f"out={out}", *TINY_CLI, "max_epochs=1", "steps_per_epoch=10"]
+        train_lifter_command(compose_config("train_lifter", cli))
+        outs.append(out)
+    for f in ("model.pt", "lifter.json", "history.json"):
+        assert (outs[0] / f).read_bytes() == (outs[1] / f).read_bytes(), f

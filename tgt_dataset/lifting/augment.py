@@ -1,0 +1,166 @@
+"""3D pose augmentation for lifter training: the lifter learns from synthetic or few-speaker motion and must
+work on people it never saw, so each training pose is varied in body proportions and arm configuration
+before it is projected. Pure functions on (N, 13, 3) root-relative canonical poses."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tgt_dataset.errors import TgtError
+from tgt_dataset.skeletons import CANONICAL
+
+J = CANONICAL.index
+PARENTS = np.array(CANONICAL.parents)
+MIRROR = np.arange(CANONICAL.n_joints)
+for _a, _b in CANONICAL.mirror_pairs:
+    MIRROR[_a], MIRROR[_b] = _b, _a
+# Bones that share one scale factor (left and right alike), by child joint: limbs, whose foreshortening tells
+# depth and so may vary little, and the trunk and head, whose rig-to-rig differences are large.
+LIMB_GROUPS = (("l_shoulder", "r_shoulder"), ("l_elbow", "r_elbow"), ("l_wrist", "r_wrist"))
+TRUNK_GROUPS = (("spine",), ("neck",), ("head", "nose"), ("l_hip", "r_hip"))
+
+
+@dataclass(frozen=True)
+class Augment:
+    mirror_prob: float = 0.5  # swap left and right (x -> -x)
+    bone_scale: float = 0.06  # each limb bone group (shoulder, upper arm, forearm) scaled by U(1 - s, 1 + s)
+    trunk_scale: float = 0.25  # each trunk bone group (spine, neck, head, hips) scaled by U(1 - s, 1 + s)
+    body_scale: float = 0.1  # the whole body scaled by U(1 - s, 1 + s)
+    free_arm_prob: float = 0.25  # each arm given a new random pose (anywhere it can reach, hanging to overhead)
+    arm_prob: float = 0.5  # each arm otherwise varied with this probability ...
+    arm_deg: float = 50.0  # ... by a random rotation of up to this angle about the shoulder
+    forearm_deg: float = 40.0  # ... and of the forearm about the elbow
+    lean_deg: float = 8.0  # upper body tilted forward/back and sideways by up to this
+    joint_offset_m: float = 0.05  # each torso joint moved by up to this (arms 30%, y 1.5x): rigs and
+    # detectors put "the neck" or "the hip" in different places, which must not read as depth
+
+    @classmethod
+    def from_dict(cls, d: dict | None) -> "Augment":
+        d = dict(d or {})
+        known = set(cls.__dataclass_fields__)
+        if set(d) - known:
+            raise TgtError(f"unknown augment option(s) {sorted(set(d) - known)}; accepted: {sorted(known)}")
+        a = cls(**{k: float(v) for k, v in d.items()})
+        if not (0 <= a.mirror_prob <= 1 and 0 <= a.arm_prob <= 1 and 0 <= a.free_arm_prob <= 1
+                and 0 <= a.bone_scale < 1 and 0 <= a.trunk_scale < 1 and 0 <= a.body_scale < 1):
+            raise TgtError(f"augment: probabilities must be in [0, 1] and scales in [0, 1): {a}")
+        return a
+
+
+NO_AUGMENT = Augment(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+# How far each joint may move under `joint_offset_m` (1 = the full amount); the pelvis is the origin.
+OFFSET_WEIGHT = np.array([0.0 if n == "pelvis" else 0.3 if n.endswith(("elbow", "wrist")) else 1.0
+                          for n in CANONICAL.joint_names])
+
+
+def rotation_matrices(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rodrigues: unit axes (N, 3), angles (N,) radians -> (N, 3, 3)."""
+    axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True)
+    x, y, z = axis[:, 0], axis[:, 1], axis[:, 2]
+    c, s = np.cos(angle), np.sin(angle)
+    k = np.zeros((len(axis), 3, 3))
+    k[:, 0, 1], k[:, 0, 2], k[:, 1, 0], k[:, 1, 2], k[:, 2, 0], k[:, 2, 1] = -z, y, z, -x, -y, x
+    eye = np.broadcast_to(np.eye(3), k.shape)
+    return eye + s[:, None, None] * k + (1 - c)[:, None, None] * (k @ k)
+
+
+def mirror(poses: np.ndarray) -> np.ndarray:
+    out = poses[:, MIRROR].copy()
+    out[..., 0] *= -1
+    return out
+
+
+def scale_bones(poses: np.ndarray, factors: np.ndarray) -> np.ndarray:
+    """Scale every bone (parent -> child vector) by factors (N, 13) indexed by child, keeping directions."""
+    out = np.array(poses, dtype=np.float64, copy=True)
+    for c in range(1, CANONICAL.n_joints):  # parents come before children in the canonical order
+        p = PARENTS[c]
+        out[:, c] = out[:, p] + factors[:, c, None] * (poses[:, c] - poses[:, p])
+    return out
+
+
+def _rotate_about(poses, joints, pivot, rot):
+    rel = poses[:, joints] - poses[:, pivot][:, None]
+    poses[:, joints] = np.einsum("nij,nkj->nki", rot, rel) + poses[:, pivot][:, None]
+
+
+def _random_rotations(rng, n, max_deg):
+    axis = rng.normal(size=(n, 3))
+    axis[np.linalg.norm(axis, axis=-1) < 1e-9] = (1.0, 0.0, 0.0)
+    return rotation_matrices(axis, np.radians(rng.uniform(0, max_deg, size=n)))
+
+
+def offset_joints(poses: np.ndarray, rng: np.random.Generator, scale: float) -> np.ndarray:
+    """Move each joint on its own (not its children) by a random offset, the same for left and right
+    (mirrored in x), up to `scale` x OFFSET_WEIGHT, 1.5 times that vertically."""
+    n = len(poses)
+    off = rng.uniform(-1.0, 1.0, size=(n, CANONICAL.n_joints, 3)) * np.array([1.0, 1.5, 1.0]) * scale
+    centre = MIRROR == np.arange(CANONICAL.n_joints)
+    off[:, centre, 0] = 0.0  # joint definitions are symmetric: a mid-line joint stays on the mid-line
+    for a, b in CANONICAL.mirror_pairs:
+        off[:, b] = off[:, a] * np.array([-1.0, 1.0, 1.0])
+    return poses + off * OFFSET_WEIGHT[None, :, None]
+
+
+def free_arm(poses: np.ndarray, side: str, rng: np.random.Generator) -> np.ndarray:
+    """A new random arm pose with the same bone lengths: the upper arm anywhere from hanging (0 deg) to
+    nearly overhead (170 deg) and from slightly behind the body to across its front, the elbow bent 0-145 deg
+    in a random plane. Directions are in the body's own axes (x outwards for that side, y up, z forward)."""
+    p = np.array(poses, dtype=np.float64, copy=True)
+    n = len(p)
+    sh, el, wr = J(f"{side}_shoulder"), J(f"{side}_elbow"), J(f"{side}_wrist")
+    upper = np.linalg.norm(p[:, el] - p[:, sh], axis=-1, keepdims=True)
+    fore = np.linalg.norm(p[:, wr] - p[:, el], axis=-1, keepdims=True)
+    out = 1.0 if side == "l" else -1.0
+    theta = np.arccos(rng.uniform(np.cos(np.radians(170.0)), 1.0, n))  # even over the sphere's area
+    phi = np.radians(rng.uniform(-60.0, 150.0, n))  # 0 outwards, 90 forwards, 150 across the front
+    d = np.stack([out * np.sin(theta) * np.cos(phi), -np.cos(theta), np.sin(theta) * np.sin(phi)], -1)
+    perp = np.cross(d, rng.normal(size=(n, 3)))
+    perp /= np.maximum(np.linalg.norm(perp, axis=-1, keepdims=True), 1e-9)
+    bend = np.radians(rng.uniform(0.0, 145.0, n))[:, None]
+    f = np.cos(bend) * d + np.sin(bend) * perp
+    p[:, el] = p[:, sh] + upper * d
+    p[:, wr] = p[:, el] + fore * f
+    return p
+
+
+def augment_poses(poses: np.ndarray, rng: np.random.Generator, aug: Augment) -> np.ndarray:
+    """Vary root-relative poses (N, 13, 3): mirror, body and bone proportions, arm configuration, lean,
+    joint placement."""
+    p = np.array(poses, dtype=np.float64, copy=True)
+    n = len(p)
+    if n == 0:
+        return p
+    flip = rng.random(n) < aug.mirror_prob
+    p[flip] = mirror(p[flip])
+    if aug.bone_scale > 0 or aug.trunk_scale > 0 or aug.body_scale > 0:
+        f = np.ones((n, CANONICAL.n_joints))
+        for groups, amount in ((LIMB_GROUPS, aug.bone_scale), (TRUNK_GROUPS, aug.trunk_scale)):
+            for group in groups:
+                g = rng.uniform(1 - amount, 1 + amount, size=n)
+                for name in group:
+                    f[:, J(name)] = g
+        f *= rng.uniform(1 - aug.body_scale, 1 + aug.body_scale, size=(n, 1))
+        p = scale_bones(p, f)
+    for side in ("l", "r"):
+        free = rng.random(n) < aug.free_arm_prob
+        if free.any():
+            p[free] = free_arm(p[free], side, rng)
+        sel = np.flatnonzero((rng.random(n) < aug.arm_prob) & ~free)
+        if len(sel) == 0 or aug.arm_deg <= 0 and aug.forearm_deg <= 0:
+            continue
+        sub = p[sel]
+        _rotate_about(sub, [J(f"{side}_elbow"), J(f"{side}_wrist")], J(f"{side}_shoulder"),
+                      _random_rotations(rng, len(sel), aug.arm_deg))
+        _rotate_about(sub, [J(f"{side}_wrist")], J(f"{side}_elbow"), _random_rotations(rng, len(sel), aug.forearm_deg))
+        p[sel] = sub
+    if aug.lean_deg > 0:
+        pitch = rotation_matrices(np.tile([1.0, 0.0, 0.0], (n, 1)), np.radians(rng.uniform(-1, 1, n) * aug.lean_deg))
+        roll = rotation_matrices(np.tile([0.0, 0.0, 1.0], (n, 1)), np.radians(rng.uniform(-1, 1, n) * aug.lean_deg))
+        upper = [J(x) for x in CANONICAL.joint_names if x not in ("pelvis", "l_hip", "r_hip")]
+        _rotate_about(p, upper, J("pelvis"), pitch @ roll)
+    if aug.joint_offset_m > 0:
+        p = offset_joints(p, rng, aug.joint_offset_m)
+    return p

@@ -1,0 +1,143 @@
+"""Lift one clip of detector 2D to 3D: clean the 2D in time, lift frame by frame, repair 3D outliers, and
+measure how well the result explains the 2D (weak-perspective reprojection error). Pure array functions."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tgt_dataset.errors import TgtError
+from tgt_dataset.ingest.clean import interpolate_gaps, outlier_mask, savgol_smooth
+from tgt_dataset.skeletons import canonical_map_matrix, get_skeleton, to_canonical
+
+from .data import IN_IDX, J, upper_body_mode
+from .model import Lifter
+
+LIFTABLE_SKELETONS = ("openpose_body25", "openpose_coco18", "yoon_8", "canonical")
+OBSERVED_2D = np.concatenate([IN_IDX, [J("neck")]])  # joints the network sees (spine is derived)
+
+
+@dataclass(frozen=True)
+class LiftParams:
+    min_confidence: float = 0.05  # 2D joints at or below this confidence count as missing
+    upper_body_threshold: float = 0.5  # mean pelvis/hip confidence below this: legs from the mean pose
+    max_gap: int = 12  # frames: longer 2D gaps are not interpolated (the lifter fills them from the mean pose)
+    outlier_sigma: float = 2.0  # EW mean +- n sigma (span below) flags an outlier, in 2D and in 3D
+    outlier_span: int = 20
+    outlier_min_2d: float = 0.25  # ... and the jump must exceed this many neck-to-shoulder lengths
+    outlier_min_3d_m: float = 0.06  # ... or this many metres in 3D
+    smooth_window: int = 5  # Savitzky-Golay on the 3D (order 2); 0 or 1 turns it off
+    batch_size: int = 4096
+
+
+@dataclass(frozen=True)
+class LiftResult:
+    positions: np.ndarray  # (T, 13, 3) root-relative metres, camera-aligned project axes; NaN for lost frames
+    filled: np.ndarray  # (T, 13) True where the value rests on no direct 2D observation
+    confidence: np.ndarray  # (T, 13) the 2D confidence carried over (0 where filled)
+    report: dict
+
+
+def canonical_2d(positions: np.ndarray, confidence: np.ndarray | None, skeleton: str
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Detector 2D (T, J, 2) of a liftable skeleton -> canonical (T, 13, 2) and confidence (T, 13): a derived
+    joint's confidence is the lowest of its sources; joints without a source get 0."""
+    if skeleton not in LIFTABLE_SKELETONS:
+        raise TgtError(f"cannot lift 2D skeleton {skeleton!r}; expected one of {', '.join(LIFTABLE_SKELETONS)}")
+    uv = to_canonical(positions, skeleton) if skeleton != "canonical" else np.asarray(positions, np.float32)
+    if confidence is None:
+        conf = np.where(np.isnan(uv).any(-1), 0.0, 1.0)
+    else:
+        m = canonical_map_matrix(get_skeleton(skeleton))
+        c = np.where(np.isnan(confidence), 0.0, confidence)
+        conf = np.stack([c[:, m[i] > 0].min(axis=1) if (m[i] > 0).any() else np.zeros(len(c))
+                         for i in range(len(m))], axis=1)
+    return uv, conf.astype(np.float32)
+
+
+def weak_perspective_error(pose3d: np.ndarray, uv: np.ndarray) -> np.ndarray:
+    """Per frame, fit image = s * (x, -y) + t to the observed 2D by least squares and return the mean pixel
+    distance over the observed joints (T,), NaN where fewer than 2 joints are observed."""
+    p = np.stack([pose3d[..., 0], -pose3d[..., 1]], axis=-1).astype(np.float64)
+    q = np.asarray(uv, dtype=np.float64)
+    ok = np.isfinite(p).all(-1) & np.isfinite(q).all(-1)
+    n = ok.sum(1)
+    w = ok / np.maximum(n, 1)[:, None]
+    p0, q0 = np.nan_to_num(p), np.nan_to_num(q)
+    pm, qm = np.einsum("tj,tjd->td", w, p0), np.einsum("tj,tjd->td", w, q0)
+    pc, qc = p0 - pm[:, None], q0 - qm[:, None]
+    s = np.einsum("tj,tjd,tjd->t", w, pc, qc) / np.maximum(np.einsum("tj,tjd->t", w, pc ** 2), 1e-12)
+    resid = np.linalg.norm(s[:, None, None] * pc - qc, axis=-1)
+    err = np.einsum("tj,tj->t", w, resid)
+    return np.where(n >= 2, err, np.nan)
+
+
+def _shoulder_length(uv: np.ndarray) -> float:
+    d = np.linalg.norm(uv[:, [J("l_shoulder"), J("r_shoulder")]] - uv[:, [J("neck")]], axis=-1)
+    return float(np.nanmedian(d)) if np.isfinite(d).any() else float("nan")
+
+
+def lift_clip(lifter: Lifter, uv: np.ndarray, confidence: np.ndarray | None, params: LiftParams = LiftParams()
+              ) -> LiftResult:
+    """Canonical 2D (T, 13, 2) px + confidence (T, 13) -> 3D and a report (filled joints, outliers,
+    reprojection error)."""
+    uv = np.array(uv, dtype=np.float64, copy=True)
+    if uv.ndim != 3 or uv.shape[1:] != (13, 2):
+        raise TgtError(f"lift_clip expects canonical 2D (frames, 13, 2), got {uv.shape}")
+    t = len(uv)
+    conf = np.ones(uv.shape[:2]) if confidence is None else np.asarray(confidence, dtype=np.float64)
+    uv[conf <= params.min_confidence] = np.nan
+    observed = ~np.isnan(uv).any(-1)
+
+    # 2D repair: outliers (sudden jumps, e.g. a left/right swap) out, short gaps interpolated.
+    unit = _shoulder_length(uv)
+    min_dev = params.outlier_min_2d * unit if np.isfinite(unit) else 0.0
+    out2d = outlier_mask(uv, params.outlier_sigma, params.outlier_span, min_dev)
+    uv[out2d] = np.nan
+    uv_filled, _ = interpolate_gaps(uv, params.max_gap)
+    uv_filled = uv_filled.astype(np.float64)
+    uv_net, upper = upper_body_mode(uv_filled, np.where(observed, conf, 0.0), params.upper_body_threshold)
+
+    # The normaliser needs the neck and one shoulder, or both shoulders (their midpoint stands in for the neck).
+    has_neck = ~np.isnan(uv_net[:, J("neck")]).any(-1)
+    n_shoulders = (~np.isnan(uv_net[:, [J("l_shoulder"), J("r_shoulder")]]).any(-1)).sum(-1)
+    ok = (has_neck & (n_shoulders >= 1)) | (n_shoulders == 2)
+    pose = np.full((t, 13, 3), np.nan)
+    if ok.any():
+        pose[ok] = lifter.predict(uv_net[ok], params.batch_size)
+
+    # 3D repair: outliers replaced by interpolation, then light smoothing.
+    out3d = outlier_mask(pose, params.outlier_sigma, params.outlier_span, params.outlier_min_3d_m)
+    out3d[:, J("pelvis")] = False
+    pose[out3d] = np.nan
+    pose, _ = interpolate_gaps(pose, max(params.max_gap, 2))
+    pose = pose.astype(np.float64)
+    if params.smooth_window > 2 and t >= params.smooth_window:
+        pose = savgol_smooth(pose, params.smooth_window, 2).astype(np.float64)
+    pose[:, J("pelvis")] = np.where(np.isnan(pose[:, J("pelvis")]), np.nan, 0.0)
+
+    direct = observed & ~out2d
+    if upper:
+        direct[:, [J("pelvis"), J("l_hip"), J("r_hip")]] = False
+    filled = ~direct
+    filled[:, J("spine")] = filled[:, J("pelvis")] | filled[:, J("neck")]
+    filled |= out3d
+    filled[~ok] = True
+    reproj = weak_perspective_error(pose[:, OBSERVED_2D], np.where(direct[..., None], uv, np.nan)[:, OBSERVED_2D])
+    scored = OBSERVED_2D
+    report = {
+        "frames": int(t),
+        "lost_frames": int((~ok).sum()),
+        "upper_body": bool(upper),
+        "filled_joints": int(filled[:, scored].sum()),
+        "filled_fraction": float(filled[:, scored].mean()) if t else 0.0,
+        "outliers_2d": int(out2d.sum()),
+        "outliers_3d": int(out3d.sum()),
+        "outliers": int(out2d.sum() + out3d.sum()),
+        "reprojection_px": float(np.nanmean(reproj)) if np.isfinite(reproj).any() else float("nan"),
+        "reprojection_px_p95": float(np.nanpercentile(reproj, 95)) if np.isfinite(reproj).any() else float("nan"),
+        "shoulder_px": unit,
+    }
+    conf_out = np.where(filled, 0.0, conf).astype(np.float32)
+    return LiftResult(positions=pose.astype(np.float32), filled=filled, confidence=conf_out, report=report)
