@@ -28,7 +28,7 @@ log = logging.getLogger(__name__)
 
 TYPE_RGB = {"Beat": (59, 130, 246), "Imagistic": (34, 197, 94), "No-Gesture": (156, 163, 175)}
 QA_KEYS = {"corpus", "segment", "annotations", "out", "video_dir", "stream_2d", "stream_3d", "spawn", "screenshot"}
-COMMON_KEYS = {"work", "overwrite", "seed", "device", "workers", "log_level"}
+from tgt_dataset.config import COMMON_KEYS  # noqa: E402
 
 
 def bones(skeleton_name: str) -> list[tuple[int, int]]:

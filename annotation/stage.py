@@ -27,7 +27,7 @@ from .workers import FilterParams, filter_assignments
 
 log = logging.getLogger(__name__)
 
-COMMON_KEYS = {"work", "overwrite", "seed", "device", "workers", "log_level"}
+from tgt_dataset.config import COMMON_KEYS  # noqa: E402
 
 
 def _check_keys(cfg: dict, known: set[str], command: str) -> None:

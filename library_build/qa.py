@@ -243,7 +243,7 @@ def screenshot(rrd: Path, png: Path, size: str = "1600x1000", timeout: float = 1
 
 QA_KEYS = {"library", "out", "which", "clusters", "per_cluster", "beats", "no_gestures", "screenshot",
            "window_size"}
-COMMON_KEYS = {"work", "overwrite", "seed", "device", "workers", "log_level"}
+from tgt_dataset.config import COMMON_KEYS  # noqa: E402
 
 
 def qa_library_command(cfg: dict) -> None:

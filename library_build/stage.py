@@ -17,6 +17,7 @@ from dataclasses import fields
 from pathlib import Path
 
 from tgt_dataset.artifacts import artifact_writer, write_json
+from tgt_dataset.config import COMMON_KEYS
 from tgt_dataset.corpus import read_corpus
 from tgt_dataset.errors import TgtError
 from tgt_dataset.provenance import STAGE_FILE, file_manifest, stage_record
@@ -33,7 +34,6 @@ log = logging.getLogger(__name__)
 TYPE_OF = {"imagistic": "Imagistic", "beat": "Beat", "no_gesture": "No-Gesture"}
 CONFIG_KEYS = {"corpus", "out", "library", "stream", "fps", "source", "encoder", "encoder_batch", "progress",
                "limits", "beat", "imagistic", "energy"}
-COMMON_KEYS = {"work", "overwrite", "seed", "device", "workers", "log_level"}
 
 
 def build_libraries(corpus, out, libraries=NAMES, *, fps: float = 25.0, stream: str = "3d", source: str = "auto",
@@ -164,7 +164,7 @@ def limits_from_config(cfg: dict, fps: float) -> dict[str, Limits]:
 
 
 def build_libraries_command(cfg: dict) -> None:
-    unknown = set(cfg) - CONFIG_KEYS - COMMON_KEYS
+    unknown = set(cfg) - CONFIG_KEYS - COMMON_KEYS  # a direct caller of the handler gets the same check as the CLI
     if unknown:
         raise TgtError(f"build-libraries: unknown option(s) {', '.join(sorted(unknown))}; "
                        f"accepted: {', '.join(sorted(CONFIG_KEYS))}")

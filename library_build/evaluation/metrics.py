@@ -61,24 +61,27 @@ def hellinger(p: np.ndarray, q: np.ndarray) -> float:
     return float(np.sqrt(max(0.0, 1.0 - np.sum(np.sqrt(p * q)))))
 
 
-def canonical_correlation(a: np.ndarray, b: np.ndarray) -> float:
+def canonical_correlation(a: np.ndarray, b: np.ndarray, max_components: int = 8) -> float:
     """First canonical correlation between two motions of the same length (flattened joints as features).
 
-    Features are reduced by PCA to at most 8 components each first, so short clips stay well conditioned."""
-    from sklearn.cross_decomposition import CCA
-    from sklearn.decomposition import PCA
-
+    Each side is reduced to its top principal components (at most `max_components`, fewer for short clips,
+    none of negligible variance); the first canonical correlation is then the largest singular value of
+    Qa^T Qb for orthonormal bases Qa, Qb of the two reduced signals."""
     n = min(len(a), len(b))
-    x = np.nan_to_num(_check(a)[:n].reshape(n, -1))
-    y = np.nan_to_num(_check(b)[:n].reshape(n, -1))
     if n < 10:
         return float("nan")
-    k = int(min(8, n // 2, x.shape[1]))
-    x = PCA(k, random_state=0).fit_transform(x - x.mean(0))
-    y = PCA(k, random_state=0).fit_transform(y - y.mean(0))
-    xc, yc = CCA(n_components=1, max_iter=1000).fit(x, y).transform(x, y)
-    r = np.corrcoef(xc[:, 0], yc[:, 0])[0, 1]
-    return float(abs(r))
+
+    def basis(m):
+        x = np.nan_to_num(_check(m)[:n].reshape(n, -1))
+        x = x - x.mean(axis=0)
+        u, sv, _ = np.linalg.svd(x, full_matrices=False)
+        keep = sv > max(sv[0], 1e-12) * 1e-6 if len(sv) else np.zeros(0, bool)
+        return u[:, : min(int(keep.sum()), max_components, n // 2)]
+
+    qa, qb = basis(a), basis(b)
+    if qa.shape[1] == 0 or qb.shape[1] == 0:
+        return 0.0  # a motionless signal correlates with nothing
+    return float(min(1.0, np.linalg.svd(qa.T @ qb, compute_uv=False)[0]))
 
 
 def wrist_speed(motion: np.ndarray, fps: float) -> np.ndarray:

@@ -33,7 +33,7 @@ ON_ERROR = ("raise", "skip")
 INGEST_KEYS = {"source", "input", "out", "words", "audio", "words_format", "tier", "word_time_unit", "fps",
                "clip_seconds", "split_pause", "speaker", "split", "image_height", "on_error", "with_truth",
                "copy_audio", "keep_raw", "track", "bvh_unit", "filters", "clean"}
-COMMON_KEYS = {"work", "overwrite", "seed", "device", "workers", "log_level"}
+from tgt_dataset.config import COMMON_KEYS  # noqa: E402
 
 
 @dataclass(frozen=True)

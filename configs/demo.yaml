@@ -1,0 +1,14 @@
+defaults:
+  - common
+  - _self_
+preset: default              # default | tiny (tests: tiny models, few epochs)
+talks: 8                     # synthetic talks (videos)
+clips_per_talk: 6
+eval_segments: 12            # held-out clips evaluated by `tgt eval motion`
+lifter_epochs: 6             # short lifter training (150 batches each) so the demo stays within minutes
+release_version: 0.1.0
+allow_missing: false         # skip commands this checkout lacks instead of failing
+sentences:
+  - "The economy will grow into a big circle of trade around the world"
+  - "I really think that we should push this idea forward together"
+  - "So let me show you how small the box was and how it exploded"

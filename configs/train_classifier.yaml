@@ -1,0 +1,24 @@
+defaults:
+  - common
+  - _self_
+corpus: ${work}/annotated        # annotated corpus artifact (a `tgt synth` output folder works too: its corpus/)
+out: ${work}/models/classifier   # the model folder written (Hugging Face format, metrics, pictures)
+encoder: null                    # null: the packaged all-MiniLM-L6-v2; a local BERT folder (e.g. bert-base-uncased); tiny: small random BERT (tests)
+mode: frozen                     # frozen: encode once, cache word features, train the head (CPU); finetune: the whole encoder (GPU)
+epochs: null                     # null: 30 (frozen) or 3 (finetune)
+lr: null                         # null: 1e-3 (frozen head) or 3e-5 (finetune)
+batch_size: null                 # null: 256 words (frozen) or 16 texts (finetune)
+weight_decay: 0.01               # AdamW weight decay
+class_weights: balanced          # balanced: inverse class frequency in the loss (macro-F1 is the target); none
+max_tokens: 256                  # longest sub-token sequence per forward pass; longer texts are cut into chunks
+window: 5                        # sliding-window smoothing of the predictions over this many words (1 = off)
+augmentation:
+  factor: 6                      # the training set is extended this many times (originals included; 1 = off)
+  max_shift: 4                   # context shift: each end of a text's word window moves by up to this many words
+  substitute_prob: 0.3           # chance that a No-Gesture word is swapped for another No-Gesture word
+uncovered: ignore                # words in no gesture span: ignore (unlabelled, context only) | no_gesture
+sources: []                      # keep gestures whose source starts with one of these, e.g. [ground_truth]; [] = all
+split:
+  by: auto                       # auto: the segments' split field when it has train and val/test, else video | field | video | speaker | text
+  fractions: [0.8, 0.1, 0.1]     # train / val / test share of texts when re-splitting (whole videos or speakers)
+progress: true                   # progress bars

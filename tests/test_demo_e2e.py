@@ -1,0 +1,91 @@
+"""End to end: `tgt demo` on the tiny preset, then what a robot developer and a dataset user do with it."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+TGT = [sys.executable, "-m", "tgt_dataset.cli"]
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    work = tmp_path_factory.mktemp("demo") / "work"
+    r = subprocess.run(TGT + ["demo", f"work={work}", "preset=tiny", "talks=3", "eval_segments=3"],
+                       capture_output=True, text=True, timeout=1500)
+    assert r.returncode == 0, (r.stdout[-3000:], r.stderr[-3000:])
+    return work, r.stdout
+
+
+def test_demo_runs_every_stage(demo):
+    work, out = demo
+    for line in ("synth: 3 talks", "ingested ", "lifted ", "imported ", "aggregated ", "imagistic ",
+                 "generated ", "released 0.1.0", "demo finished", "| ours |"):
+        assert line in out, line
+    for rel in ("synth/corpus", "corpus", "corpus3d", "annotated", "models/lifter", "models/classifier",
+                "models/word_selector", "libraries/manifest.json", "eval/report.md", "releases/0.1.0"):
+        assert (work / rel).exists(), rel
+
+
+def test_workspace_artifacts_validate(demo):
+    work, _ = demo
+    for rel in ("corpus", "corpus3d", "annotated"):
+        r = subprocess.run(TGT + ["validate", str(work / rel)], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stdout + r.stderr
+    r = subprocess.run(TGT + ["release", "verify", f"path={work / 'releases' / '0.1.0'}"], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 0 and r.stdout.startswith("ok:"), r.stdout + r.stderr
+
+
+def test_generated_files_open_in_their_tools(demo):
+    from tgt_dataset.motion.scores import read_score
+
+    work, _ = demo
+    out = work / "generated" / "demo_0"
+    score = read_score(out / "score.laban.json")
+    assert len(score) >= 2
+    bvhio = pytest.importorskip("bvhio")
+    bvh = bvhio.readAsBvh(str(out / "motion.bvh"))
+    m = np.load(out / "motion.npz")
+    assert bvh.FrameCount == m["positions"].shape[0]
+    rows = (out / "motion_kinect.csv").read_text().splitlines()
+    assert len(rows) == m["positions"].shape[0] and len(rows[0].split(",")) == 102
+    assert (out / "motion.rrd").stat().st_size > 1000 and (out / "speech.wav").is_file()
+
+
+def test_generated_motion_follows_the_plan(demo):
+    work, _ = demo
+    out = work / "generated" / "demo_1"
+    plan = json.loads((out / "plan.json").read_text())
+    m = np.load(out / "motion.npz")
+    pos, fps = m["positions"], float(m["fps"])
+    # beats: every motion keyframe lands on its audio keyframe
+    for span in plan["spans"]:
+        if span.get("library") == "beat":
+            assert span["motion_keyframes"] == span["audio_keyframes"][: len(span["motion_keyframes"])] or \
+                set(span["motion_keyframes"]) <= set(span["audio_keyframes"])
+    # spans tile the speech in order
+    ends = [(s["start_frame"], s["end_frame"]) for s in plan["spans"]]
+    assert ends[0][0] == 0 and all(a[1] == b[0] for a, b in zip(ends, ends[1:]))
+    # no jumps between merged gestures: joint speed stays within human range
+    speed = np.linalg.norm(np.diff(pos, axis=0), axis=-1) * fps
+    assert np.nanmax(speed) < 6.0
+    assert len(plan["words"]) == len(plan["words"]) and all("type" in w for w in plan["words"])
+
+
+def test_generate_after_demo_needs_only_the_workspace(demo, tmp_path):
+    work, _ = demo
+    r = subprocess.run(TGT + ["generate", f"work={work}", "text='Look at this huge wall'", f"out={tmp_path / 'g'}",
+                              "video=false"], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    last = r.stdout.strip().splitlines()[-1]
+    assert last.startswith("generated ") and "s of motion for 5 words in" in last and last.endswith(" ms")
+    for method in ("random", "robot"):
+        r = subprocess.run(TGT + ["generate", f"work={work}", "text='Look at this huge wall'", f"method={method}",
+                                  f"out={tmp_path / method}", "video=false", "recording=false"],
+                           capture_output=True, text=True, timeout=600)
+        if method == "robot" and "robot_library" in r.stderr:
+            pytest.skip("../shared/realdata/robot_library is absent: the robot baseline needs it")
+        assert r.returncode == 0, r.stderr[-2000:]

@@ -1,0 +1,91 @@
+"""Training for real on a tiny corpus with the tiny random BERT (frozen mode, seconds)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from tgt_dataset.artifacts import read_stage
+from tgt_dataset.errors import ArtifactExistsError, TgtError
+from training.loop import TrainSettings
+from training.predict import load_classifier, load_word_selector
+from training.selector import train_word_selector
+from training.train import train_classifier
+
+FAST = TrainSettings(epochs=10, progress=False)
+
+
+@pytest.fixture(scope="module")
+def trained(tiny_corpus, tmp_path_factory):
+    d = tmp_path_factory.mktemp("trained")
+    m = train_classifier(tiny_corpus, d / "clf", encoder="tiny", settings=FAST)
+    s = train_word_selector(tiny_corpus, d / "sel", encoder="tiny", settings=TrainSettings(epochs=10, progress=False))
+    return d, m, s
+
+
+def test_classifier_artifact(trained):
+    d, m, _ = trained
+    files = {p.name for p in (d / "clf").iterdir()}
+    assert {"config.json", "model.safetensors", "word_head.safetensors", "tokenizer.json", "training_args.json",
+            "metrics.json", "confusion.png", "curves.png", "_stage.json"} <= files
+    assert read_stage(d / "clf")["stage"] == "train_classifier"
+    saved = json.loads((d / "clf" / "metrics.json").read_text())
+    assert saved["splits"] == m["splits"] and saved["augmented_train_texts"] == 6 * m["splits"]["train"]
+    assert len(saved["history"]) == 10 and 1 <= saved["best_epoch"] <= 10
+    assert saved["token_head"]["test"]["window"]["n_words"] == saved["test"]["window"]["n_words"]
+    cfg = json.loads((d / "clf" / "config.json").read_text())
+    assert cfg["word_head"]["layers"] == [0, -1] and cfg["word_head"]["dim_in"] == 64
+
+
+def test_classifier_learns_beyond_the_majority(trained):
+    _, m, _ = trained
+    test = m["test"]["window"]
+    majority = max(v["support"] for v in test["per_class"].values()) / test["n_words"]
+    majority_f1 = 2 * majority / (1 + majority) / 3  # macro-F1 of always answering the majority class
+    assert test["macro_f1"] > majority_f1 + 0.3
+    clf = load_classifier(trained[0] / "clf")
+    assert clf.window == 5 and clf.labels == ("Beat", "Imagistic", "No-Gesture")
+    types = [t for t, _ in clf.predict_words("um so a big ball really important")]
+    assert len(types) == 7
+
+
+def test_word_selector_learns_and_records_its_threshold(trained):
+    d, _, s = trained
+    assert s["test"]["average_precision"] > 2 * s["test"]["prevalence"]
+    sel = load_word_selector(d / "sel")
+    cfg = json.loads((d / "sel" / "config.json").read_text())
+    assert cfg["threshold"] == pytest.approx(s["threshold"]) == pytest.approx(sel.threshold)
+    assert 0 < s["threshold"] < 1
+
+
+def test_training_is_reproducible(trained, tiny_corpus, tmp_path):
+    d = trained[0]
+    train_classifier(tiny_corpus, tmp_path / "again", encoder="tiny", settings=FAST)
+    for f in ("model.safetensors", "word_head.safetensors"):
+        assert (tmp_path / "again" / f).read_bytes() == (d / "clf" / f).read_bytes()
+    a = json.loads((tmp_path / "again" / "metrics.json").read_text())
+    assert a == json.loads((d / "clf" / "metrics.json").read_text())
+
+
+def test_refuses_to_overwrite_and_leaves_nothing_on_bad_input(trained, tiny_corpus, corpus_writer, tmp_path):
+    with pytest.raises(ArtifactExistsError):
+        train_classifier(tiny_corpus, trained[0] / "clf", encoder="tiny", settings=FAST)
+    bare = corpus_writer(tmp_path / "bare", n_videos=2)
+    import pandas as pd
+
+    g = pd.read_parquet(bare / "gestures.parquet")
+    g.iloc[:0].to_parquet(bare / "gestures.parquet", index=False)  # no gestures at all
+    with pytest.raises(TgtError, match="no gesture annotations"):
+        train_classifier(bare, tmp_path / "m", encoder="tiny", settings=FAST)
+    assert not (tmp_path / "m").exists() and not list(tmp_path.glob(".m.tmp*"))
+
+
+def test_unlabelled_words_are_left_out(corpus_writer, tmp_path):
+    corpus = corpus_writer(tmp_path / "gappy", n_videos=4, gap=True)
+    m = train_classifier(corpus, tmp_path / "m", encoder="tiny", settings=TrainSettings(epochs=2, progress=False))
+    from tgt_dataset.corpus import read_corpus
+
+    n_words = len(read_corpus(corpus).words_df)
+    counts = m["train_label_counts"]
+    assert sum(counts.values()) < n_words  # the "like" between spans is not counted as any type
+    assert np.isfinite(m["history"][-1]["train_loss"])

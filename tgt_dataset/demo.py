@@ -1,0 +1,89 @@
+"""`tgt demo work=W`: the whole pipeline on the embedded synthetic corpus, each step exactly the `tgt` command
+a user would type (same configs, same workspace defaults), so every later command with `work=W` just works.
+
+synth -> ingest -> train lifter -> lift -> annotate import -> annotate aggregate -> train classifier ->
+train word-selector -> build-libraries -> generate -> train fgd-ae -> eval motion -> release"""
+
+from __future__ import annotations
+
+import logging
+import time
+from pathlib import Path
+
+from .errors import TgtError
+
+log = logging.getLogger(__name__)
+
+
+def demo_steps(cfg: dict) -> list[tuple[str, list[str]]]:
+    """(command, overrides) for every step; `preset` tiny shrinks the training steps for tests."""
+    work = str(Path(cfg["work"]).resolve())
+    tiny = cfg["preset"] == "tiny"
+    common = [f"work={work}", f"seed={cfg['seed']}", f"workers={cfg['workers']}", f"device={cfg['device']}"]
+    if cfg["overwrite"]:
+        common.append("overwrite=true")
+    # the full-size network (1024 units), trained briefly: the demo must finish in minutes on 2 cores
+    lifter = (["max_epochs=2", "steps_per_epoch=50", "hidden=128", "val_poses=500", "stat_poses=2000"] if tiny
+              else [f"max_epochs={cfg['lifter_epochs']}", "steps_per_epoch=150"])
+    text = ["encoder=tiny", "epochs=2"] if tiny else []
+    steps = [
+        ("synth", [f"talks={cfg['talks']}", f"clips_per_talk={cfg['clips_per_talk']}"]),
+        ("ingest", ["source=synth", f"input={work}/synth"]),
+        ("train lifter", lifter),
+        ("lift", []),
+        ("annotate import", []),
+        ("annotate aggregate", []),
+        ("train classifier", text),
+        ("train word-selector", text),
+        ("build-libraries", ["encoder=tiny"] if tiny else []),
+    ]
+    for i, sentence in enumerate(cfg["sentences"]):
+        steps.append(("generate", [f"text='{sentence}'", f"out={work}/generated/demo_{i}"]
+                      + (["video=false"] if tiny else [])))
+    steps += [
+        # FGD features learnt from the motion the systems are compared with (the true 3D here)
+        ("train fgd-ae", [f"corpus={work}/synth/corpus"] + (["epochs=3"] if tiny else [])),
+        # the synthetic corpus's true 3D is the ground truth the systems are compared with
+        ("eval motion", [f"corpus={work}/synth/corpus", f"max_segments={cfg['eval_segments']}"]),
+        ("release", [f"version={cfg['release_version']}"]),
+    ]
+    return [(name, common + extra) for name, extra in steps]
+
+
+def demo_command(cfg: dict) -> None:
+    import importlib
+
+    from .cli import available_commands, compose_config
+
+    steps = demo_steps(cfg)
+    cmds = available_commands()
+    missing = [n for n, _ in steps if n not in cmds]
+    if missing and not cfg["allow_missing"]:
+        raise TgtError(f"demo: commands not available in this checkout: {', '.join(sorted(set(missing)))}")
+    t_all = time.perf_counter()
+    timings = []
+    for name, overrides in steps:
+        if name not in cmds:
+            print(f"== tgt {name}: not available in this checkout yet, skipped")
+            continue
+        print(f"\n== tgt {name} " + " ".join(o for o in overrides if not o.startswith(("work=", "seed=", "workers=", "device="))))
+        handler, config_name, _, _ = cmds[name]
+        sub = compose_config(config_name, overrides)
+        module, func = handler.split(":")
+        t0 = time.perf_counter()
+        getattr(importlib.import_module(module), func)(sub)
+        timings.append((name, time.perf_counter() - t0))
+    work = Path(cfg["work"])
+    print("\n== demo finished in {:.0f} s".format(time.perf_counter() - t_all))
+    for name, dt in timings:
+        print(f"   {name:<22} {dt:7.1f} s")
+    print(f"\nWhere to look (workspace {work}):")
+    for rel, what in (("synth", "synthetic corpus: OpenPose JSON, audio, words, MTurk CSV, pickles, ground truth"),
+                      ("corpus3d", "ingested and lifted corpus (tgt validate work/corpus3d)"),
+                      ("annotated", "the TED Gesture-Type dataset: 3D + consensus gestures"),
+                      ("models", "lifter, classifier, word selector, FGD autoencoder"),
+                      ("libraries", "imagistic, beat and no-gesture libraries (tgt qa library)"),
+                      ("generated", "generated gestures: motion.mp4, motion.rrd (rerun), BVH, Kinect CSV, scores"),
+                      ("eval/report.md", "numerical evaluation"), ("releases", "versioned release")):
+        if (work / rel).exists():
+            print(f"   {work / rel}: {what}")

@@ -1,0 +1,1 @@
+"""Visual QA: rerun recordings and pictures."""

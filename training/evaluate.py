@@ -1,0 +1,173 @@
+"""Evaluation of a saved classifier beside two baselines and an ablation, all measured in the same run.
+
+The evaluation corpus may be another corpus than the training one (a synthetic corpus made with an unseen
+seed); then all its texts are evaluated. When it is the training corpus, only its test split is. Baselines and
+ablation variants are trained on the model's own training texts (recorded in training_args.json) with the
+model's settings, changing one thing at a time: augmentation on/off, window on/off, frozen/fine-tuned."""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from tgt_dataset.errors import TgtError
+from tgt_dataset.provenance import sha256_input
+
+from .augment import Augmentation
+from .baselines import BowLogReg, majority_label, majority_probs
+from .data import IGNORE, TextExample
+from .metrics import best_threshold, classification_metrics, labelled, selector_metrics
+from .predict import GestureTypeClassifier, load_classifier, load_word_selector, smooth_probs
+from .selector import (prior_val_scores, selector_examples, selector_scores, selector_splits,
+                       word_prior_scores)
+from .train import DataSettings, classifier_of, classifier_splits, corpus_dir, fit_classifier, load_examples, \
+    settings_from_dict
+
+log = logging.getLogger(__name__)
+
+
+def read_training_args(model_dir) -> dict:
+    p = Path(model_dir) / "training_args.json"
+    if not p.is_file():
+        raise TgtError(f"{model_dir}: no training_args.json; the evaluation retrains its baselines and ablations "
+                       "with the model's recorded settings (train it with `tgt train classifier`)")
+    return json.loads(p.read_text())
+
+
+def _data_settings(args: dict) -> DataSettings:
+    d = dict(args.get("data", {}))
+    for k in ("sources", "fractions", "sizes"):
+        if k in d:
+            d[k] = tuple(d[k])
+    return DataSettings(**d)
+
+
+def pick_texts(examples: list[TextExample], split: str, same_corpus: bool) -> tuple[list[TextExample], str]:
+    """split=auto: the test split of the training corpus, every text of any other corpus."""
+    if split == "auto":
+        split = "test" if same_corpus else "all"
+    if split not in ("all", "train", "val", "test"):
+        raise TgtError(f"split={split!r}; expected auto, all, train, val or test")
+    texts = examples if split == "all" else [e for e in examples if e.split == split]
+    if not any(l != IGNORE for e in texts for l in e.labels):
+        raise TgtError(f"no labelled words to evaluate in split {split!r}")
+    return texts, split
+
+
+def _scores(word_probs_raw: list[np.ndarray], texts: list[TextExample], window: int) -> dict:
+    out = {}
+    for name, w in (("window", window), ("no_window", 1)):
+        y, p = labelled([e.labels for e in texts], [smooth_probs(r, w) for r in word_probs_raw])
+        out[name] = classification_metrics(y, p.argmax(-1))
+    return out
+
+
+def ablation_rows(clf: GestureTypeClassifier, args: dict, train_examples: list[TextExample],
+                  texts: list[TextExample], encoder: str, device: str, finetune: bool,
+                  progress: bool) -> list[dict]:
+    """Macro-F1 with and without the window for (frozen | fine-tuned) x (augmentation on | off)."""
+    base = settings_from_dict(args["settings"])
+    base = replace(base, device=device, progress=progress)
+    aug_model = Augmentation(**args["augmentation"])
+    aug_on = aug_model if aug_model.factor > 1 else Augmentation()
+    window = int(args["window"])
+    cache: dict = {}
+    rows = []
+    for mode in ("frozen", "finetune"):
+        for on in (True, False):
+            row = {"mode": mode, "augmentation": aug_on.factor if on else 1}
+            mine = mode == base.mode and (aug_model.factor > 1) == on
+            if mine:
+                raw = clf.word_probs([e.words for e in texts], smooth=False)
+                row.update(source="this model", train_s=None)
+            elif mode == "finetune" and not finetune:
+                rows.append({**row, "source": "skipped", "window": None, "no_window": None})
+                continue
+            else:
+                s = base if mode == base.mode else replace(base, mode=mode, epochs=None, lr=None, batch_size=None)
+                t0 = time.perf_counter()
+                aug = aug_on if on else replace(aug_on, factor=1)
+                fitted, _ = fit_classifier(train_examples, encoder, s, aug, window,
+                                           feature_cache=cache if mode == "frozen" else None)
+                row["train_s"] = time.perf_counter() - t0
+                row["source"] = "retrained"
+                raw = classifier_of(fitted, s).word_probs([e.words for e in texts], smooth=False)
+            m = _scores(raw, texts, window)
+            rows.append({**row, "window": m["window"]["macro_f1"], "no_window": m["no_window"]["macro_f1"]})
+    return rows
+
+
+def evaluate_classifier(model_dir, corpus, *, train_corpus=None, encoder=None, split: str = "auto",
+                        ablation: bool = True, finetune_ablation="auto", finetune_max_words: int = 20000,
+                        device: str = "cpu", progress: bool = True) -> dict:
+    """Ours, majority and bow-logreg on the same words; the ablation grid; everything as one dict."""
+    clf = load_classifier(model_dir, device)
+    args = read_training_args(model_dir)
+    data = _data_settings(args)
+    train_corpus = str(train_corpus or args["corpus"])
+    if not Path(train_corpus).exists():
+        raise TgtError(f"training corpus {train_corpus} (recorded in {model_dir}/training_args.json) is missing; "
+                       "pass train_corpus=<dir>")
+    encoder = encoder or args["encoder"]
+    corpus = corpus_dir(corpus)
+    same = sha256_input(corpus) == sha256_input(corpus_dir(train_corpus))
+    examples = classifier_splits(load_examples(corpus, data), data) if same else load_examples(corpus, data)
+    texts, split = pick_texts(examples, split, same)
+    train_examples = classifier_splits(load_examples(train_corpus, data), data)
+    train = [e for e in train_examples if e.split == "train"]
+    raw = clf.word_probs([e.words for e in texts], smooth=False, progress=progress)
+    ours = _scores(raw, texts, clf.window)
+    token_head = None
+    if clf.word_head is not None:  # what AutoModelForTokenClassification alone gives
+        plain = load_classifier(model_dir, device, use_word_head=False)
+        token_head = _scores(plain.word_probs([e.words for e in texts], smooth=False), texts, clf.window)
+    maj = majority_label(train)
+    cw = "balanced" if args["settings"].get("class_weights", "balanced") == "balanced" else None
+    bow = BowLogReg(window=clf.window, class_weight=cw, seed=args["settings"].get("seed", 0)).fit(train)
+    baselines = {
+        "majority": _scores(majority_probs(maj, texts), texts, 1)["no_window"],
+        "bow_logreg": _scores(bow.word_probs(texts, smooth=False), texts, clf.window)["window"],
+    }
+    n_train_words = sum(len(e.words) for e in train)
+    if finetune_ablation == "auto":
+        finetune = device.startswith("cuda") or n_train_words <= finetune_max_words
+    else:
+        finetune = bool(finetune_ablation)
+    rows = ablation_rows(clf, args, train_examples, texts, encoder, device, finetune, progress) if ablation else []
+    return {"model": str(model_dir), "corpus": str(corpus), "train_corpus": train_corpus, "split": split,
+            "same_corpus": same, "texts": len(texts), "window": clf.window, "ours": ours, "token_head": token_head,
+            "baselines": baselines, "majority_label": clf.labels[maj], "ablation": rows,
+            "train_words": n_train_words}
+
+
+def evaluate_word_selector(model_dir, corpus, *, split: str = "auto", device: str = "cpu") -> dict:
+    """Per-word F1 at the model's threshold and average precision, beside the word-prior baseline."""
+    sel = load_word_selector(model_dir, device)
+    args = read_training_args(model_dir)
+    data = _data_settings(args)
+    corpus = corpus_dir(corpus)
+    same = Path(args["corpus"]).exists() and sha256_input(corpus) == sha256_input(Path(args["corpus"]))
+    examples = selector_examples(load_examples(corpus, data), args.get("texts", "with_remark"))
+    if same:
+        examples = selector_splits(examples, data)
+    split = ("test" if same else "all") if split == "auto" else split
+    texts = examples if split == "all" else [e for e in examples if e.split == split]
+    if not texts:
+        raise TgtError(f"no word-selector texts in split {split!r}")
+    y, s = selector_scores(sel, texts)
+    out = {"model": str(model_dir), "split": split, "texts": len(texts),
+           "ours": selector_metrics(y, s, sel.threshold)}
+    if Path(args["corpus"]).exists():
+        tr = selector_splits(selector_examples(load_examples(args["corpus"], data), args.get("texts", "with_remark")),
+                             data)
+        train = [e for e in tr if e.split == "train"]
+        val = [e for e in tr if e.split == "val"]
+        thr = best_threshold(*prior_val_scores(train, val, sel.tokenizer))
+        out["word_prior"] = selector_metrics(y, word_prior_scores(train, texts, sel.tokenizer), thr)
+    return out
+

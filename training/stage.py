@@ -1,0 +1,196 @@
+"""CLI handlers: `tgt train classifier`, `tgt train word-selector`, `tgt predict classifier`,
+`tgt eval classifier`. Each turns the resolved config dict into typed arguments and prints one summary line
+last."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from tgt_dataset.artifacts import artifact_writer
+from tgt_dataset.errors import TgtError
+from tgt_dataset.text_encoder import resolve_device, split_words
+
+from .augment import Augmentation
+from .loop import TrainSettings
+from .metrics import confusion_table, plot_confusion, report_table
+from .selector import train_word_selector
+from .train import DataSettings, train_classifier
+
+COMMON = {"work", "overwrite", "seed", "device", "workers", "log_level"}
+TRAIN_KEYS = {"corpus", "out", "encoder", "mode", "epochs", "lr", "batch_size", "weight_decay", "class_weights",
+              "max_tokens", "sources", "split", "progress"}
+CLASSIFIER_KEYS = TRAIN_KEYS | {"window", "augmentation", "uncovered"}
+SELECTOR_KEYS = TRAIN_KEYS | {"texts", "threshold"}
+PREDICT_KEYS = {"model", "word_selector", "text", "window"}
+EVAL_KEYS = {"model", "corpus", "train_corpus", "encoder", "split", "ablation", "ablation_finetune",
+             "finetune_max_words", "word_selector", "out", "progress"}
+
+
+def _check(cfg: dict, keys: set, command: str) -> None:
+    unknown = set(cfg) - keys - COMMON
+    if unknown:
+        raise TgtError(f"{command}: unknown option(s) {', '.join(sorted(unknown))}; "
+                       f"accepted: {', '.join(sorted(keys))}")
+    missing = keys - set(cfg)
+    if missing:
+        raise TgtError(f"{command}: missing option(s) {', '.join(sorted(missing))}")
+
+
+def _settings(cfg: dict) -> TrainSettings:
+    return TrainSettings(mode=str(cfg["mode"]), epochs=cfg["epochs"], lr=cfg["lr"], batch_size=cfg["batch_size"],
+                         weight_decay=float(cfg["weight_decay"]), class_weights=str(cfg["class_weights"]),
+                         max_tokens=int(cfg["max_tokens"]), seed=int(cfg["seed"]),
+                         device=resolve_device(cfg["device"]), progress=bool(cfg["progress"])).resolved()
+
+
+def _data(cfg: dict, default_by: str) -> DataSettings:
+    split = dict(cfg["split"] or {})
+    unknown = set(split) - {"by", "fractions", "sizes"}
+    if unknown:
+        raise TgtError(f"split: unknown key(s) {', '.join(sorted(unknown))}; accepted: by, fractions, sizes")
+    return DataSettings(sources=tuple(cfg["sources"] or ()), uncovered=str(cfg.get("uncovered", "ignore")),
+                        split_by=str(split.get("by", default_by)),
+                        fractions=tuple(float(x) for x in split.get("fractions", (0.8, 0.1, 0.1))),
+                        sizes=tuple(int(x) for x in split.get("sizes", (1000, 112, 279))), seed=int(cfg["seed"]))
+
+
+def train_classifier_command(cfg: dict) -> None:
+    _check(cfg, CLASSIFIER_KEYS, "train classifier")
+    aug = dict(cfg["augmentation"] or {})
+    unknown = set(aug) - {"factor", "max_shift", "substitute_prob"}
+    if unknown:
+        raise TgtError(f"augmentation: unknown key(s) {', '.join(sorted(unknown))}")
+    augmentation = Augmentation(factor=int(aug.get("factor", 6)), max_shift=int(aug.get("max_shift", 4)),
+                                substitute_prob=float(aug.get("substitute_prob", 0.3)))
+    s = _settings(cfg)
+    m = train_classifier(cfg["corpus"], cfg["out"], encoder=cfg["encoder"], settings=s, augmentation=augmentation,
+                         window=int(cfg["window"]), data=_data(cfg, "auto"), overwrite=bool(cfg["overwrite"]),
+                         config=cfg)
+    test = m["test"]
+    score = (f"test macro-F1 {test['window']['macro_f1']:.3f} (no window {test['no_window']['macro_f1']:.3f})"
+             if test else "no test split")
+    print(f"classifier {cfg['out']}: {score}, val {m['val_macro_f1'] or 0:.3f}, {m['splits']['train']} train texts "
+          f"x{augmentation.factor}, {s.mode}, best epoch {m['best_epoch']}")
+
+
+def train_word_selector_command(cfg: dict) -> None:
+    _check(cfg, SELECTOR_KEYS, "train word-selector")
+    s = _settings(cfg)
+    thr = cfg["threshold"]
+    thr = "auto" if thr in (None, "auto") else float(thr)
+    m = train_word_selector(cfg["corpus"], cfg["out"], encoder=cfg["encoder"], settings=s, data=_data(cfg, "paper"),
+                            texts=str(cfg["texts"]), threshold=thr, overwrite=bool(cfg["overwrite"]), config=cfg)
+    t = m["test"]
+    score = f"test F1 {t['f1']:.3f} AP {t['average_precision']:.3f}" if t else "no test split"
+    sp = m["splits"]
+    print(f"word selector {cfg['out']}: {score} (threshold {m['threshold']:.2f}), "
+          f"{sp['train']}/{sp['val']}/{sp['test']} texts, {s.mode}")
+
+
+def _selector_path(spec, work) -> Path | None:
+    if spec in (None, "", "null", "none"):
+        return None
+    if spec == "auto":
+        p = Path(work) / "models" / "word_selector"
+        return p if (p / "config.json").is_file() else None
+    p = Path(spec)
+    if not (p / "config.json").is_file():
+        raise TgtError(f"word_selector={spec}: not a model folder (no config.json)")
+    return p
+
+
+def predict_command(cfg: dict) -> None:
+    from .predict import load_classifier, load_word_selector
+
+    _check(cfg, PREDICT_KEYS, "predict classifier")
+    device = resolve_device(cfg["device"])
+    words = split_words(str(cfg["text"]))
+    if not words:
+        raise TgtError("text has no words")
+    clf = load_classifier(cfg["model"], device, None if cfg["window"] is None else int(cfg["window"]))
+    pred = clf.predict_words(words)
+    sp = _selector_path(cfg["word_selector"], cfg["work"])
+    scores = load_word_selector(sp, device).score_words(words) if sp else None
+    width = max(len(w) for w in words) + 2
+    head = f"{'word'.ljust(width)}{'type':<12}" + "".join(f"{l:>12}" for l in clf.labels)
+    print(head + (f"{'selector':>10}" if scores is not None else ""))
+    for i, (w, (t, p)) in enumerate(zip(words, pred)):
+        line = f"{w.ljust(width)}{t:<12}" + "".join(f"{p[l]:>12.3f}" for l in clf.labels)
+        print(line + (f"{scores[i]:>10.3f}" if scores is not None else ""))
+    counts = {l: sum(t == l for t, _ in pred) for l in clf.labels}
+    print(f"{len(words)} words: " + ", ".join(f"{l} {n}" for l, n in counts.items()))
+
+
+def _ablation_table(rows: list[dict], window: int) -> str:
+    lines = [f"{'mode':<10}{'augmentation':<14}{f'window {window}':>10}{'no window':>11}  source"]
+    for r in rows:
+        aug = f"x{r['augmentation']}" if r["augmentation"] > 1 else "off"
+        if r["window"] is None:
+            lines.append(f"{r['mode']:<10}{aug:<14}{'-':>10}{'-':>11}  skipped (CPU; ablation_finetune=true runs it)")
+            continue
+        t = f", trained in {r['train_s']:.0f} s" if r.get("train_s") else ""
+        lines.append(f"{r['mode']:<10}{aug:<14}{r['window']:>10.3f}{r['no_window']:>11.3f}  {r['source']}{t}")
+    return "\n".join(lines)
+
+
+def eval_classifier_command(cfg: dict) -> None:
+    from .evaluate import evaluate_classifier, evaluate_word_selector
+
+    _check(cfg, EVAL_KEYS, "eval classifier")
+    device = resolve_device(cfg["device"])
+    af = cfg["ablation_finetune"]
+    r = evaluate_classifier(cfg["model"], cfg["corpus"], train_corpus=cfg["train_corpus"], encoder=cfg["encoder"],
+                            split=str(cfg["split"]), ablation=bool(cfg["ablation"]),
+                            finetune_ablation="auto" if af == "auto" else bool(af),
+                            finetune_max_words=int(cfg["finetune_max_words"]), device=device,
+                            progress=bool(cfg["progress"]))
+    sp = _selector_path(cfg["word_selector"], cfg["work"])
+    if sp:
+        r["word_selector"] = evaluate_word_selector(sp, cfg["corpus"], device=device)
+    ours = r["ours"]["window"]
+    print(f"evaluated {r['model']} on {r['corpus']} (split {r['split']}: {r['texts']} texts, "
+          f"{ours['n_words']} labelled words; trained on {r['train_corpus']})")
+    print(report_table(ours))
+    print(confusion_table(ours))
+    print(f"without the window: macro-F1 {r['ours']['no_window']['macro_f1']:.3f}")
+    if r["token_head"]:
+        th = r["token_head"]
+        print(f"token head alone (the transformers-only path): macro-F1 {th['window']['macro_f1']:.3f} "
+              f"(no window {th['no_window']['macro_f1']:.3f})")
+    b = r["baselines"]
+    print(f"baselines on the same words: majority ({r['majority_label']}) macro-F1 {b['majority']['macro_f1']:.3f}; "
+          f"bow-logreg (window {r['window']}) macro-F1 {b['bow_logreg']['macro_f1']:.3f}")
+    if r["ablation"]:
+        print("ablation (macro-F1):")
+        print(_ablation_table(r["ablation"], r["window"]))
+    if "word_selector" in r:
+        ws = r["word_selector"]
+        o = ws["ours"]
+        extra = (f"; word-prior baseline F1 {ws['word_prior']['f1']:.3f} AP {ws['word_prior']['average_precision']:.3f}"
+                 if "word_prior" in ws else "")
+        print(f"word selector {ws['model']} ({ws['texts']} texts, prevalence {o['prevalence']:.3f}): "
+              f"F1 {o['f1']:.3f} AP {o['average_precision']:.3f} at threshold {o['threshold']:.2f}{extra}")
+    if cfg["out"]:
+        with artifact_writer(cfg["out"], "eval_classifier", inputs={"model": cfg["model"], "corpus": cfg["corpus"]},
+                             config=cfg, overwrite=bool(cfg["overwrite"])) as w:
+            w.write_json("report.json", r)
+            plot_confusion(ours, w.file("confusion.png"), "evaluation")
+    print(f"macro-F1 {ours['macro_f1']:.3f} majority {b['majority']['macro_f1']:.3f} "
+          f"bow-logreg {b['bow_logreg']['macro_f1']:.3f}")
+
+
+def demo_train(work, corpus, *, encoder=None, seed: int = 0, device: str = "auto", overwrite: bool = False,
+               epochs: int | None = None) -> list[str]:
+    """For `tgt demo`: train both models on a corpus into the workspace; returns their summary lines."""
+    from tgt_dataset.workspace import work_path
+
+    s = TrainSettings(epochs=epochs, seed=seed, device=resolve_device(device), progress=False).resolved()
+    out_c, out_s = work_path(work, "classifier"), work_path(work, "word_selector")
+    c = train_classifier(corpus, out_c, encoder=encoder, settings=s, data=DataSettings(seed=seed), overwrite=overwrite)
+    w = train_word_selector(corpus, out_s, encoder=encoder, settings=s, data=DataSettings(split_by="paper", seed=seed),
+                            overwrite=overwrite)
+    lines = [f"classifier {out_c}: test macro-F1 {c['test']['window']['macro_f1']:.3f}" if c["test"] else
+             f"classifier {out_c}: trained (no test split)",
+             f"word selector {out_s}: test F1 {w['test']['f1']:.3f} AP {w['test']['average_precision']:.3f}"
+             if w["test"] else f"word selector {out_s}: trained (no test split)"]
+    return lines

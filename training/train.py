@@ -1,0 +1,176 @@
+"""Training the two text models from an annotated corpus, and saving them as model-folder artifacts.
+
+`fit_*` functions take examples and return a trained model (no file IO; the evaluation's ablations reuse
+them); `train_*` functions read the corpus, fit, measure on the test split and write the artifact:
+  config.json, model.safetensors, tokenizer files    (Hugging Face model folder, BertForTokenClassification)
+  word_head.safetensors  frozen mode's BiGRU word head (config.word_head describes it)
+  training_args.json   everything needed to train it again (eval's ablations do)
+  metrics.json         split sizes, best epoch, validation and test metrics, training history
+  confusion.png / curves.png, _stage.json"""
+
+from __future__ import annotations
+
+import logging
+from collections import Counter
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from tgt_dataset.artifacts import artifact_writer
+from tgt_dataset.corpus import read_corpus
+from tgt_dataset.errors import TgtError
+from tgt_dataset.text_encoder import WORD_HEAD_FILE, load_tokenizer, resolve_encoder
+
+from .augment import Augmentation, augment
+from .data import IGNORE, LABELS, TextExample, assign_splits, examples_from_corpus, split_counts
+from .loop import HEAD_LAYERS, TrainResult, TrainSettings, train_finetune, train_frozen
+from .metrics import classification_metrics, labelled, plot_confusion, plot_curves
+from .model import GESTURE_TYPE, BertWordTagger, build_model, save_model_folder
+from .predict import GestureTypeClassifier, smooth_probs
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class DataSettings:
+    """How texts and labels come out of the corpus."""
+
+    sources: tuple[str, ...] = ()  # keep gestures whose source starts with one of these (empty: all)
+    uncovered: str = "ignore"  # words in no gesture span: ignore | no_gesture
+    split_by: str = "auto"  # classifier: auto | field | video | speaker | text; selector: paper | <those>
+    fractions: tuple[float, float, float] = (0.8, 0.1, 0.1)
+    sizes: tuple[int, int, int] = (1000, 112, 279)  # the selector's paper split (train, val, test texts)
+    seed: int = 0
+
+
+def corpus_dir(path) -> Path:
+    """The corpus artifact itself: a `tgt synth` output folder holds it in corpus/."""
+    p = Path(path)
+    if not (p / "segments.parquet").exists() and (p / "corpus" / "segments.parquet").exists():
+        return p / "corpus"
+    return p
+
+
+def load_examples(corpus, data: DataSettings) -> list[TextExample]:
+    c = read_corpus(corpus_dir(corpus)) if isinstance(corpus, (str, Path)) else corpus
+    return examples_from_corpus(c, list(data.sources) or None, data.uncovered)
+
+
+def classifier_splits(examples: list[TextExample], data: DataSettings) -> list[TextExample]:
+    return assign_splits(examples, data.split_by, data.fractions, data.seed)
+
+
+def parts(examples):
+    return ([e for e in examples if e.split == s] for s in ("train", "val", "test"))
+
+
+@dataclass
+class Fitted:
+    """A trained model before it is saved: the encoder with its token head, and in frozen mode the word head
+    (the predictor) with its own training record."""
+
+    model: BertWordTagger
+    tokenizer: object
+    result: TrainResult  # of the predictor: the word head (frozen) or the whole model (finetune)
+    word_head: object = None
+    token_result: TrainResult | None = None  # frozen: the linear token head (the transformers-only path)
+
+    def save(self, path) -> None:
+        save_model_folder(self.model, self.tokenizer, path, self.word_head)
+
+
+def fit(task: str, model, tok, train_words, frozen_targets, finetune_targets, val_words, val_targets,
+        settings: TrainSettings, window: int = 1, feature_cache=None, train_ids=None, val_ids=None) -> Fitted:
+    """Run the mode's loop; frozen mode records its word head in the config (config.word_head)."""
+    s = settings.resolved()
+    if s.mode == "finetune":
+        return Fitted(model, tok, train_finetune(model, tok, task, train_words, finetune_targets, val_words,
+                                                 val_targets, s, window))
+    head, word, token = train_frozen(model, tok, task, train_words, frozen_targets, val_words, val_targets, s,
+                                     window, feature_cache, train_ids, val_ids)
+    model.config.word_head = {"type": "bigru", "layers": list(HEAD_LAYERS), "dim_in": 2 * model.config.hidden_size,
+                              "hidden": s.head_hidden, "dropout": s.head_dropout, "file": WORD_HEAD_FILE}
+    return Fitted(model, tok, word, head, token)
+
+
+# -- gesture-type classifier ----------------------------------------------------------------------------------
+def fit_classifier(examples: list[TextExample], encoder, settings: TrainSettings, augmentation: Augmentation,
+                   window: int = 5, feature_cache: dict | None = None) -> tuple[Fitted, int]:
+    """-> (Fitted, number of augmented training texts). examples carry their splits."""
+    train, val, _ = parts(examples)
+    if not train:
+        raise TgtError("no training texts (every segment is in val or test); check split settings")
+    enc = resolve_encoder(encoder)
+    s = settings.resolved()
+    aug = augment(train, augmentation, seed=s.seed)
+    model = build_model(GESTURE_TYPE, enc, seed=s.seed, settings={
+        "smoothing_window": int(window), "augmentation": augmentation.as_dict(), "training_mode": s.mode,
+        "label_spec": {"labels": list(LABELS), "ignore_index": IGNORE}})
+    targets = [np.array(e.labels) for e in aug]
+    fitted = fit(GESTURE_TYPE, model, load_tokenizer(enc), [list(e.words) for e in aug], targets, targets,
+                 [list(e.words) for e in val], [np.array(e.labels) for e in val], s, window, feature_cache,
+                 [e.id for e in aug], [e.id for e in val])
+    return fitted, len(aug)
+
+
+def classifier_of(fitted: Fitted, settings: TrainSettings, word_head: bool = True) -> GestureTypeClassifier:
+    return GestureTypeClassifier(fitted.model, fitted.tokenizer, settings.device, max_tokens=settings.max_tokens,
+                                 word_head=fitted.word_head if word_head else None)
+
+
+def classifier_test_metrics(clf: GestureTypeClassifier, texts: list[TextExample]) -> dict:
+    """Test metrics with the model's window and without it."""
+    raw = clf.word_probs([list(e.words) for e in texts], smooth=False)
+    labels = [e.labels for e in texts]
+    out = {}
+    for name, w in (("window", clf.window), ("no_window", 1)):
+        y, p = labelled(labels, [smooth_probs(r, w) for r in raw])
+        out[name] = classification_metrics(y, p.argmax(-1) if len(p) else np.zeros(0, int))
+    return out
+
+
+def train_classifier(corpus, out, *, encoder=None, settings: TrainSettings = TrainSettings(),
+                     augmentation: Augmentation = Augmentation(), window: int = 5,
+                     data: DataSettings = DataSettings(), overwrite: bool = False, config: dict | None = None) -> dict:
+    """Train, test and save the gesture-type classifier; returns metrics.json's content."""
+    if window < 1:
+        raise TgtError(f"window={window}: expected 1 (off) or more words")
+    settings = settings.resolved()
+    examples = classifier_splits(load_examples(corpus, data), data)
+    fitted, n_aug = fit_classifier(examples, encoder, settings, augmentation, window)
+    _, _, test = parts(examples)
+    r = fitted.result
+    metrics = {"task": GESTURE_TYPE, "mode": settings.mode, "splits": split_counts(examples),
+               "augmented_train_texts": n_aug, "train_label_counts": _label_counts(examples),
+               "best_epoch": r.best_epoch, "val_macro_f1": r.best_val, "history": r.history,
+               "test": classifier_test_metrics(classifier_of(fitted, settings), test) if test else None}
+    if fitted.token_result is not None:  # what AutoModelForTokenClassification alone gives
+        t = fitted.token_result
+        metrics["token_head"] = {"best_epoch": t.best_epoch, "val_macro_f1": t.best_val, "history": t.history,
+                                 "test": classifier_test_metrics(classifier_of(fitted, settings, False), test)
+                                 if test else None}
+    corpus = corpus_dir(corpus)
+    args = {"task": GESTURE_TYPE, "corpus": str(corpus.resolve()), "encoder": resolve_encoder(encoder),
+            "settings": asdict(settings), "augmentation": augmentation.as_dict(), "window": window,
+            "data": asdict(data)}
+    fitted.model.config.tgt_training = {k: v for k, v in args.items() if k != "corpus"}
+    with artifact_writer(out, "train_classifier", inputs={"corpus": corpus}, config=config or args,
+                         overwrite=overwrite) as w:
+        fitted.save(w.path)
+        w.write_json("training_args.json", args)
+        w.write_json("metrics.json", metrics)
+        if metrics["test"]:
+            plot_confusion(metrics["test"]["window"], w.file("confusion.png"), "test")
+        plot_curves(r.history, w.file("curves.png"), "macro-F1")
+        w.counts.update(texts=len(examples), train_texts=metrics["splits"]["train"], augmented=n_aug)
+    return metrics
+
+
+def _label_counts(examples) -> dict[str, int]:
+    c = Counter(l for e in examples if e.split == "train" for l in e.labels if l != IGNORE)
+    return {name: int(c.get(i, 0)) for i, name in enumerate(LABELS)}
+
+
+def settings_from_dict(d: dict) -> TrainSettings:
+    return TrainSettings(**{k: d[k] for k in TrainSettings.__dataclass_fields__ if k in d})
