@@ -211,7 +211,7 @@ def write_plots(writer, samples: dict, fps: float) -> list[str]:
             axes[0].plot(centres, h, label=system)
             w = np.concatenate([M.arm_angular_velocity(m, fps) for m in motions]).ravel()
             axes[1].hist(np.clip(w, 0, 15), bins=60, range=(0, 15), density=True, histtype="step", label=system)
-        axes[0].set(xlabel="joint speed (m/s)", ylabel="fraction", title="joint speed")
+        axes[0].set(xlabel="joint speed (m/s)", ylabel="fraction", title="joint speed", yscale="log")
         axes[1].set(xlabel="arm angular velocity (rad/s)", ylabel="density", title="arm angular velocity",
                     yscale="log")
         axes[0].legend()
