@@ -85,8 +85,8 @@ def main() -> None:
     from tgt_dataset.text_encoder import resolve_encoder
     from training.augment import Augmentation
     from training.loop import TrainSettings
-        from training.train import (DataSettings, classifier_of, classifier_splits, classifier_test_metrics, fit_classifier,
-                                load_examples)
+    from training.train import (DataSettings, classifier_of, classifier_splits, classifier_test_metrics,
+                                fit_classifier, load_examples)
 
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()

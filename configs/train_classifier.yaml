@@ -11,7 +11,7 @@ batch_size: null                 # null: 256 words (frozen) or 16 texts (finetun
 weight_decay: 0.01               # AdamW weight decay
 class_weights: balanced          # balanced: inverse class frequency in the loss (macro-F1 is the target); none
 max_tokens: 256                  # longest sub-token sequence per forward pass; longer texts are cut into chunks
-window: 5                        # sliding-window smoothing of the predictions over this many words (1 = off)
+window: auto                     # smoothing of the predictions over a sliding window of words: auto = the best of 5, 3, 1 on validation (5 is the paper's); or a number (1 = off)
 augmentation:
   factor: 6                      # the training set is extended this many times (originals included; 1 = off)
   max_shift: 4                   # context shift: each end of a text's word window moves by up to this many words

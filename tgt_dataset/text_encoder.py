@@ -442,7 +442,10 @@ class GestureTypeClassifier(_WordModel):
         super().__init__(model, tokenizer, device, max_tokens, word_head)
         cfg = model.config
         self.labels = tuple(cfg.id2label[i] for i in range(cfg.num_labels))
-        self.window = int(getattr(cfg, "smoothing_window", 1) if window is None else window)
+        if window is None:  # the window chosen on validation for the path in use
+            window = getattr(cfg, "smoothing_window", 1) if word_head is not None else \
+                getattr(cfg, "token_head_smoothing_window", getattr(cfg, "smoothing_window", 1))
+        self.window = int(window)
 
     def word_probs(self, texts: list, smooth: bool = True, batch_size: int = 32,
                    progress: bool = False) -> list[np.ndarray]:

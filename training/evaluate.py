@@ -59,6 +59,12 @@ def pick_texts(examples: list[TextExample], split: str, same_corpus: bool) -> tu
     return texts, split
 
 
+def paper_window(args: dict) -> int:
+    """The window the ablation's window column and the bow-logreg baseline use: the model's fixed window, or
+    the paper's five words when the model chose its own on validation (window=auto)."""
+    return 5 if str(args.get("window", 5)) == "auto" else int(args["window"])
+
+
 def _scores(word_probs_raw: list[np.ndarray], texts: list[TextExample], window: int) -> dict:
     out = {}
     for name, w in (("window", window), ("no_window", 1)):
@@ -68,43 +74,48 @@ def _scores(word_probs_raw: list[np.ndarray], texts: list[TextExample], window: 
 
 
 def ablation_rows(clf: GestureTypeClassifier, args: dict, train_examples: list[TextExample],
-                  texts: list[TextExample], encoder: str, device: str, finetune: bool,
-                  progress: bool) -> list[dict]:
-    """Macro-F1 with and without the window for (frozen | fine-tuned) x (augmentation on | off)."""
-    base = settings_from_dict(args["settings"])
-    base = replace(base, device=device, progress=progress)
+                  texts: list[TextExample], encoder: str, device: str, finetune: bool, progress: bool,
+                  seeds: int = 1) -> list[dict]:
+    """Macro-F1 with the paper's window (or the model's fixed one) and without it, for (frozen | fine-tuned)
+    x (augmentation on | off); with seeds > 1 each variant is trained with seeds seed, seed+1, ... and the
+    row gives the mean and the standard deviation (the loaded model stands for its own variant's first seed)."""
+    base = replace(settings_from_dict(args["settings"]), device=device, progress=progress)
     aug_model = Augmentation(**args["augmentation"])
     aug_on = aug_model if aug_model.factor > 1 else Augmentation()
-    window = int(args["window"])
+    shown = paper_window(args)
     cache: dict = {}
     rows = []
     for mode in ("frozen", "finetune"):
         for on in (True, False):
-            row = {"mode": mode, "augmentation": aug_on.factor if on else 1}
+            row = {"mode": mode, "augmentation": aug_on.factor if on else 1, "seeds": seeds}
             mine = mode == base.mode and (aug_model.factor > 1) == on
-            if mine:
-                raw = clf.word_probs([e.words for e in texts], smooth=False)
-                row.update(source="this model", train_s=None)
-            elif mode == "finetune" and not finetune:
+            if mode == "finetune" and not finetune and not mine:
                 rows.append({**row, "source": "skipped", "window": None, "no_window": None})
                 continue
-            else:
-                s = base if mode == base.mode else replace(base, mode=mode, epochs=None, lr=None, batch_size=None)
-                t0 = time.perf_counter()
-                aug = aug_on if on else replace(aug_on, factor=1)
-                fitted, _ = fit_classifier(train_examples, encoder, s, aug, window,
-                                           feature_cache=cache if mode == "frozen" else None)
-                row["train_s"] = time.perf_counter() - t0
-                row["source"] = "retrained"
-                raw = classifier_of(fitted, s).word_probs([e.words for e in texts], smooth=False)
-            m = _scores(raw, texts, window)
-            rows.append({**row, "window": m["window"]["macro_f1"], "no_window": m["no_window"]["macro_f1"]})
+            scores, t_train = [], 0.0
+            for k in range(seeds):
+                if mine and k == 0:
+                    raw = clf.word_probs([e.words for e in texts], smooth=False)
+                else:
+                    s = base if mode == base.mode else replace(base, mode=mode, epochs=None, lr=None, batch_size=None)
+                    s = replace(s, seed=base.seed + k)
+                    t0 = time.perf_counter()
+                    fitted, _ = fit_classifier(train_examples, encoder, s, aug_on if on else replace(aug_on, factor=1),
+                                               args["window"], feature_cache=cache if mode == "frozen" else None)
+                    t_train += time.perf_counter() - t0
+                    raw = classifier_of(fitted, s).word_probs([e.words for e in texts], smooth=False)
+                m = _scores(raw, texts, shown)
+                scores.append((m["window"]["macro_f1"], m["no_window"]["macro_f1"]))
+            a = np.asarray(scores)
+            rows.append({**row, "source": "this model" if mine else "retrained", "train_s": t_train or None,
+                         "window": float(a[:, 0].mean()), "no_window": float(a[:, 1].mean()),
+                         "window_sd": float(a[:, 0].std()), "no_window_sd": float(a[:, 1].std())})
     return rows
 
 
 def evaluate_classifier(model_dir, corpus, *, train_corpus=None, encoder=None, split: str = "auto",
-                        ablation: bool = True, finetune_ablation="auto", finetune_max_words: int = 20000,
-                        device: str = "cpu", progress: bool = True) -> dict:
+                        ablation: bool = True, finetune_ablation="auto", finetune_max_words: int = 2000,
+                        ablation_seeds: int = 1, device: str = "cpu", progress: bool = True) -> dict:
     """Ours, majority and bow-logreg on the same words; the ablation grid; everything as one dict."""
     clf = load_classifier(model_dir, device)
     args = read_training_args(model_dir)
@@ -116,7 +127,7 @@ def evaluate_classifier(model_dir, corpus, *, train_corpus=None, encoder=None, s
     encoder = encoder or args["encoder"]
     corpus = corpus_dir(corpus)
     same = sha256_input(corpus) == sha256_input(corpus_dir(train_corpus))
-    examples = classifier_splits(load_examples(corpus, data), data) if same else load_examples(corpus, data)
+    examples = classifier_splits(load_examples(corpus, data), data)
     texts, split = pick_texts(examples, split, same)
     train_examples = classifier_splits(load_examples(train_corpus, data), data)
     train = [e for e in train_examples if e.split == "train"]
@@ -125,22 +136,25 @@ def evaluate_classifier(model_dir, corpus, *, train_corpus=None, encoder=None, s
     token_head = None
     if clf.word_head is not None:  # what AutoModelForTokenClassification alone gives
         plain = load_classifier(model_dir, device, use_word_head=False)
-        token_head = _scores(plain.word_probs([e.words for e in texts], smooth=False), texts, clf.window)
+        token_head = _scores(plain.word_probs([e.words for e in texts], smooth=False), texts, plain.window)
     maj = majority_label(train)
     cw = "balanced" if args["settings"].get("class_weights", "balanced") == "balanced" else None
-    bow = BowLogReg(window=clf.window, class_weight=cw, seed=args["settings"].get("seed", 0)).fit(train)
+    bow_window = paper_window(args)
+    bow = BowLogReg(window=bow_window, class_weight=cw, seed=args["settings"].get("seed", 0)).fit(train)
     baselines = {
         "majority": _scores(majority_probs(maj, texts), texts, 1)["no_window"],
-        "bow_logreg": _scores(bow.word_probs(texts, smooth=False), texts, clf.window)["window"],
+        "bow_logreg": _scores(bow.word_probs(texts, smooth=False), texts, bow_window)["window"],
     }
     n_train_words = sum(len(e.words) for e in train)
     if finetune_ablation == "auto":
         finetune = device.startswith("cuda") or n_train_words <= finetune_max_words
     else:
         finetune = bool(finetune_ablation)
-    rows = ablation_rows(clf, args, train_examples, texts, encoder, device, finetune, progress) if ablation else []
+    rows = (ablation_rows(clf, args, train_examples, texts, encoder, device, finetune, progress, ablation_seeds)
+            if ablation else [])
     return {"model": str(model_dir), "corpus": str(corpus), "train_corpus": train_corpus, "split": split,
-            "same_corpus": same, "texts": len(texts), "window": clf.window, "ours": ours, "token_head": token_head,
+            "same_corpus": same, "texts": len(texts), "window": clf.window, "paper_window": bow_window, "ours": ours,
+            "token_head": token_head,
             "baselines": baselines, "majority_label": clf.labels[maj], "ablation": rows,
             "train_words": n_train_words}
 
@@ -152,9 +166,7 @@ def evaluate_word_selector(model_dir, corpus, *, split: str = "auto", device: st
     data = _data_settings(args)
     corpus = corpus_dir(corpus)
     same = Path(args["corpus"]).exists() and sha256_input(corpus) == sha256_input(Path(args["corpus"]))
-    examples = selector_examples(load_examples(corpus, data), args.get("texts", "with_remark"))
-    if same:
-        examples = selector_splits(examples, data)
+    examples = selector_splits(selector_examples(load_examples(corpus, data), args.get("texts", "with_remark")), data)
     split = ("test" if same else "all") if split == "auto" else split
     texts = examples if split == "all" else [e for e in examples if e.split == split]
     if not texts:

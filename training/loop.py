@@ -68,6 +68,7 @@ class TrainResult:
     history: list[dict] = field(default_factory=list)
     best_epoch: int = 0
     best_val: float | None = None
+    best_window: int = 1  # the smoothing window that gave best_val
     seconds: dict = field(default_factory=dict)  # wall time per phase (encode, train); not saved in artifacts
 
 
@@ -92,15 +93,22 @@ def _word_loss(task: str, logits: torch.Tensor, y: torch.Tensor, weights) -> tor
     return nn.functional.binary_cross_entropy_with_logits(logits[keep][:, 0], y[keep].float(), pos_weight=weights)
 
 
-def validation_score(task: str, word_logits: list[np.ndarray], targets: list[np.ndarray], window: int) -> float:
-    """Macro-F1 (window-smoothed) for the classifier, average precision for the word selector."""
+def validation_score(task: str, word_logits: list[np.ndarray], targets: list[np.ndarray],
+                     windows=(1,)) -> tuple[float, int]:
+    """(score, window): the classifier's macro-F1 with the best of the candidate smoothing windows (ties: the
+    first candidate), the word selector's average precision (window 1)."""
     y = np.concatenate(targets) if targets else np.zeros(0, int)
     keep = y != IGNORE
     if task == GESTURE_TYPE:
-        pred = np.concatenate([smooth_probs(softmax(l), window).argmax(-1) for l in word_logits])
-        return classification_metrics(y[keep], pred[keep])["macro_f1"]
+        probs = [softmax(l) for l in word_logits]
+        best = (-1.0, 1)
+        for w in windows:
+            pred = np.concatenate([smooth_probs(p, w).argmax(-1) for p in probs])
+            f = classification_metrics(y[keep], pred[keep])["macro_f1"]
+            best = max(best, (f, w), key=lambda t: t[0])
+        return best
     s = np.concatenate([sigmoid(l[:, 0]) for l in word_logits])
-    return selector_metrics(y[keep], s[keep])["average_precision"]
+    return selector_metrics(y[keep], s[keep])["average_precision"], 1
 
 
 def _val_loss(task, word_logits, targets, weights) -> float | None:
@@ -114,20 +122,19 @@ def _val_loss(task, word_logits, targets, weights) -> float | None:
 
 def train_frozen(model: BertWordTagger, tokenizer, task: str, train_words: list[list[str]],
                  train_targets: list[np.ndarray], val_words: list[list[str]], val_targets: list[np.ndarray],
-                 settings: TrainSettings, window: int = 1, feature_cache: dict | None = None,
-                 train_ids: list[str] | None = None, val_ids: list[str] | None = None):
+                 settings: TrainSettings, windows=(1,), feature_cache: dict | None = None):
     """Train the word head and model.classifier on cached features (targets per word, IGNORE allowed).
 
-    -> (word head, its TrainResult, the token head's TrainResult). feature_cache (id -> float16 features)
-    lets several trainings on the same encoder share encodings."""
+    -> (word head, its TrainResult, the token head's TrainResult). feature_cache (words tuple -> float16
+    features) lets several trainings with the same encoder share encodings."""
     s = settings.resolved()
     torch.manual_seed(s.seed)
     model.to(s.device)
     t0 = time.perf_counter()
     encoder = TextEncoder("", tokenizer, model.bert.eval(), s.device,
                           min(s.max_tokens, model.config.max_position_embeddings))
-    ftrain = _cached_features(encoder, train_words, train_ids, feature_cache, s, "encoding train")
-    fval = _cached_features(encoder, val_words, val_ids, feature_cache, s, "encoding val")
+    ftrain = _cached_features(encoder, train_words, feature_cache, s, "encoding train")
+    fval = _cached_features(encoder, val_words, feature_cache, s, "encoding val")
     t1 = time.perf_counter()
     y_all = np.concatenate(train_targets) if train_targets else np.zeros(0, int)
     if not (y_all != IGNORE).any():
@@ -137,18 +144,18 @@ def train_frozen(model: BertWordTagger, tokenizer, task: str, train_words: list[
     d = model.config.hidden_size
     with _one_thread(s.device):  # small matrix products: extra threads only add contention
         token = _train_token_head(model, task, [f[:, -d:] for f in ftrain], y_all, [f[:, -d:] for f in fval],
-                                  val_targets, weights, s, window)
+                                  val_targets, weights, s, windows)
         t2 = time.perf_counter()
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(s.seed)
             head = word_head_class()(2 * d, model.config.num_labels, s.head_hidden, s.head_dropout).to(s.device)
-        word = _train_word_head(head, task, ftrain, train_targets, fval, val_targets, weights, s, window)
+        word = _train_word_head(head, task, ftrain, train_targets, fval, val_targets, weights, s, windows)
     model.eval()
     word.seconds = {"encode": t1 - t0, "train": time.perf_counter() - t2, "token_head": t2 - t1}
     return head, word, token
 
 
-def _train_token_head(model, task, ftrain, y_all, fval, val_targets, weights, s, window) -> TrainResult:
+def _train_token_head(model, task, ftrain, y_all, fval, val_targets, weights, s, windows) -> TrainResult:
     """The linear token head on pooled last-layer features (equal to pooling its token logits)."""
     keep = y_all != IGNORE
     X = torch.from_numpy(np.concatenate(ftrain)[keep]).to(s.device)
@@ -173,13 +180,13 @@ def _train_token_head(model, task, ftrain, y_all, fval, val_targets, weights, s,
         drop.eval()
         with torch.no_grad():
             vlog = [head(torch.from_numpy(f).to(s.device).float()).cpu().numpy() for f in fval]
-        best = _record(result, epoch, total / max(n, 1), task, vlog, val_targets, weights, window, head, best, bar)
+        best = _record(result, epoch, total / max(n, 1), task, vlog, val_targets, weights, windows, head, best, bar)
     if best is not None:
         head.load_state_dict(best)
     return result
 
 
-def _train_word_head(head, task, ftrain, train_targets, fval, val_targets, weights, s, window) -> TrainResult:
+def _train_word_head(head, task, ftrain, train_targets, fval, val_targets, weights, s, windows) -> TrainResult:
     """The BiGRU word head over each text's cached word features."""
     opt = torch.optim.AdamW(head.parameters(), lr=s.lr, weight_decay=s.weight_decay)
     gen = torch.Generator().manual_seed(s.seed)
@@ -204,7 +211,7 @@ def _train_word_head(head, task, ftrain, train_targets, fval, val_targets, weigh
             total, n = total + loss.item() * m, n + m
         head.eval()
         vlog = head.logits_per_text([f.astype(np.float32) for f in fval]) if fval else []
-        best = _record(result, epoch, total / max(n, 1), task, vlog, val_targets, weights, window, head, best, bar)
+        best = _record(result, epoch, total / max(n, 1), task, vlog, val_targets, weights, windows, head, best, bar)
     if best is not None:
         head.load_state_dict(best)
     head.eval()
@@ -222,27 +229,31 @@ def _one_thread(device: str):
         torch.set_num_threads(n)
 
 
-def _cached_features(encoder, words, ids, cache, s, desc) -> list[np.ndarray]:
-    if cache is None or ids is None:
+def _cached_features(encoder, words, cache, s, desc) -> list[np.ndarray]:
+    """Features of each text (a word list), through the cache when given: a text's features depend on its
+    words only, so the words are the key."""
+    if cache is None:
         return [f.astype(np.float16) for f in
                 encode_word_lists(words, encoder, s.encode_batch, s.progress, desc, HEAD_LAYERS)]
-    todo = [i for i, k in enumerate(ids) if k not in cache]
+    keys = [tuple(w) for w in words]
+    todo = sorted({k for k in keys if k not in cache})
     if todo:
-        feats = encode_word_lists([words[i] for i in todo], encoder, s.encode_batch, s.progress, desc, HEAD_LAYERS)
-        for i, f in zip(todo, feats):
-            cache[ids[i]] = f.astype(np.float16)
-    return [cache[k] for k in ids]
+        feats = encode_word_lists([list(k) for k in todo], encoder, s.encode_batch, s.progress, desc, HEAD_LAYERS)
+        for k, f in zip(todo, feats):
+            cache[k] = f.astype(np.float16)
+    return [cache[k] for k in keys]
 
 
-def _record(result, epoch, train_loss, task, vlog, vtargets, weights, window, module, best_state, bar):
+def _record(result, epoch, train_loss, task, vlog, vtargets, weights, windows, module, best_state, bar):
     """Append an epoch to the history; return the state dict of the best epoch so far."""
-    val = validation_score(task, vlog, vtargets, window) if vlog else None
+    val, window = validation_score(task, vlog, vtargets, windows) if vlog else (None, windows[0])
     vloss = _val_loss(task, vlog, vtargets, weights.cpu() if weights is not None else None) if vlog else None
-    result.history.append({"epoch": epoch, "train_loss": train_loss, "val_loss": vloss, "val_metric": val})
+    result.history.append({"epoch": epoch, "train_loss": train_loss, "val_loss": vloss, "val_metric": val,
+                           "val_window": window})
     bar.set_postfix(loss=f"{train_loss:.4f}", val=f"{val:.3f}" if val is not None else "-")
     # without validation texts the last epoch is kept
     if val is None or best_state is None or result.best_val is None or val > result.best_val:
-        result.best_epoch, result.best_val = epoch, val
+        result.best_epoch, result.best_val, result.best_window = epoch, val, window
         return {k: v.detach().cpu().clone() for k, v in module.state_dict().items()}
     return best_state
 
@@ -293,7 +304,7 @@ def finetune_step(model, tokenizer, task: str, batch: list[tuple], max_tokens: i
 
 def train_finetune(model: BertWordTagger, tokenizer, task: str, train_words: list[list[str]], train_targets: list,
                    val_words: list[list[str]], val_targets: list[np.ndarray], settings: TrainSettings,
-                   window: int = 1, max_steps: int | None = None) -> TrainResult:
+                   windows=(1,), max_steps: int | None = None) -> TrainResult:
     """Fine-tune the whole model. train_targets: per-word class ids (classifier) or per-word lists of
     sub-token targets (word selector); val_targets are per word for both."""
     from transformers import get_linear_schedule_with_warmup
@@ -332,7 +343,7 @@ def train_finetune(model: BertWordTagger, tokenizer, task: str, train_words: lis
             total, n, done = total + loss.item() * len(idx), n + len(idx), done + 1
         model.eval()
         vlog = model_word_logits(model, tokenizer, val_words, limit, 32, s.device) if val_words else []
-        best_state = _record(result, epoch, total / max(n, 1), task, vlog, val_targets, weights, window,
+        best_state = _record(result, epoch, total / max(n, 1), task, vlog, val_targets, weights, windows,
                              model, best_state, bar)
         if done >= steps:
             break

@@ -23,7 +23,7 @@ CLASSIFIER_KEYS = TRAIN_KEYS | {"window", "augmentation", "uncovered"}
 SELECTOR_KEYS = TRAIN_KEYS | {"texts", "threshold"}
 PREDICT_KEYS = {"model", "word_selector", "text", "window"}
 EVAL_KEYS = {"model", "corpus", "train_corpus", "encoder", "split", "ablation", "ablation_finetune",
-             "finetune_max_words", "word_selector", "out", "progress"}
+             "ablation_seeds", "finetune_max_words", "word_selector", "out", "progress"}
 
 
 def _check(cfg: dict, keys: set, command: str) -> None:
@@ -63,14 +63,15 @@ def train_classifier_command(cfg: dict) -> None:
     augmentation = Augmentation(factor=int(aug.get("factor", 6)), max_shift=int(aug.get("max_shift", 4)),
                                 substitute_prob=float(aug.get("substitute_prob", 0.3)))
     s = _settings(cfg)
+    window = "auto" if str(cfg["window"]) == "auto" else int(cfg["window"])
     m = train_classifier(cfg["corpus"], cfg["out"], encoder=cfg["encoder"], settings=s, augmentation=augmentation,
-                         window=int(cfg["window"]), data=_data(cfg, "auto"), overwrite=bool(cfg["overwrite"]),
+                         window=window, data=_data(cfg, "auto"), overwrite=bool(cfg["overwrite"]),
                          config=cfg)
     test = m["test"]
     score = (f"test macro-F1 {test['window']['macro_f1']:.3f} (no window {test['no_window']['macro_f1']:.3f})"
              if test else "no test split")
-    print(f"classifier {cfg['out']}: {score}, val {m['val_macro_f1'] or 0:.3f}, {m['splits']['train']} train texts "
-          f"x{augmentation.factor}, {s.mode}, best epoch {m['best_epoch']}")
+    print(f"classifier {cfg['out']}: {score}, val {m['val_macro_f1'] or 0:.3f}, window {m['window']}, "
+          f"{m['splits']['train']} train texts x{augmentation.factor}, {s.mode}, best epoch {m['best_epoch']}")
 
 
 def train_word_selector_command(cfg: dict) -> None:
@@ -122,14 +123,20 @@ def predict_command(cfg: dict) -> None:
 
 
 def _ablation_table(rows: list[dict], window: int) -> str:
-    lines = [f"{'mode':<10}{'augmentation':<14}{f'window {window}':>10}{'no window':>11}  source"]
+    seeds = rows[0].get("seeds", 1) if rows else 1
+    lines = [f"{'mode':<10}{'augmentation':<14}{f'window {window}':>14}{'no window':>14}  source"
+             + (f" (mean +- sd over {seeds} seeds)" if seeds > 1 else "")]
     for r in rows:
         aug = f"x{r['augmentation']}" if r["augmentation"] > 1 else "off"
         if r["window"] is None:
-            lines.append(f"{r['mode']:<10}{aug:<14}{'-':>10}{'-':>11}  skipped (CPU; ablation_finetune=true runs it)")
+            lines.append(f"{r['mode']:<10}{aug:<14}{'-':>14}{'-':>14}  skipped (CPU; ablation_finetune=true runs it)")
             continue
+
+        def cell(key):
+            return f"{r[key]:.3f}" + (f" +-{r[key + '_sd']:.3f}" if seeds > 1 else "")
+
         t = f", trained in {r['train_s']:.0f} s" if r.get("train_s") else ""
-        lines.append(f"{r['mode']:<10}{aug:<14}{r['window']:>10.3f}{r['no_window']:>11.3f}  {r['source']}{t}")
+        lines.append(f"{r['mode']:<10}{aug:<14}{cell('window'):>14}{cell('no_window'):>14}  {r['source']}{t}")
     return "\n".join(lines)
 
 
@@ -142,14 +149,15 @@ def eval_classifier_command(cfg: dict) -> None:
     r = evaluate_classifier(cfg["model"], cfg["corpus"], train_corpus=cfg["train_corpus"], encoder=cfg["encoder"],
                             split=str(cfg["split"]), ablation=bool(cfg["ablation"]),
                             finetune_ablation="auto" if af == "auto" else bool(af),
-                            finetune_max_words=int(cfg["finetune_max_words"]), device=device,
+                            finetune_max_words=int(cfg["finetune_max_words"]),
+                            ablation_seeds=int(cfg["ablation_seeds"]), device=device,
                             progress=bool(cfg["progress"]))
     sp = _selector_path(cfg["word_selector"], cfg["work"])
     if sp:
         r["word_selector"] = evaluate_word_selector(sp, cfg["corpus"], device=device)
     ours = r["ours"]["window"]
     print(f"evaluated {r['model']} on {r['corpus']} (split {r['split']}: {r['texts']} texts, "
-          f"{ours['n_words']} labelled words; trained on {r['train_corpus']})")
+          f"{ours['n_words']} labelled words; trained on {r['train_corpus']}); window {r['window']}")
     print(report_table(ours))
     print(confusion_table(ours))
     print(f"without the window: macro-F1 {r['ours']['no_window']['macro_f1']:.3f}")
@@ -159,10 +167,10 @@ def eval_classifier_command(cfg: dict) -> None:
               f"(no window {th['no_window']['macro_f1']:.3f})")
     b = r["baselines"]
     print(f"baselines on the same words: majority ({r['majority_label']}) macro-F1 {b['majority']['macro_f1']:.3f}; "
-          f"bow-logreg (window {r['window']}) macro-F1 {b['bow_logreg']['macro_f1']:.3f}")
+          f"bow-logreg (window {r['paper_window']}) macro-F1 {b['bow_logreg']['macro_f1']:.3f}")
     if r["ablation"]:
         print("ablation (macro-F1):")
-        print(_ablation_table(r["ablation"], r["window"]))
+        print(_ablation_table(r["ablation"], r["paper_window"]))
     if "word_selector" in r:
         ws = r["word_selector"]
         o = ws["ours"]
@@ -177,20 +185,3 @@ def eval_classifier_command(cfg: dict) -> None:
             plot_confusion(ours, w.file("confusion.png"), "evaluation")
     print(f"macro-F1 {ours['macro_f1']:.3f} majority {b['majority']['macro_f1']:.3f} "
           f"bow-logreg {b['bow_logreg']['macro_f1']:.3f}")
-
-
-def demo_train(work, corpus, *, encoder=None, seed: int = 0, device: str = "auto", overwrite: bool = False,
-               epochs: int | None = None) -> list[str]:
-    """For `tgt demo`: train both models on a corpus into the workspace; returns their summary lines."""
-    from tgt_dataset.workspace import work_path
-
-    s = TrainSettings(epochs=epochs, seed=seed, device=resolve_device(device), progress=False).resolved()
-    out_c, out_s = work_path(work, "classifier"), work_path(work, "word_selector")
-    c = train_classifier(corpus, out_c, encoder=encoder, settings=s, data=DataSettings(seed=seed), overwrite=overwrite)
-    w = train_word_selector(corpus, out_s, encoder=encoder, settings=s, data=DataSettings(split_by="paper", seed=seed),
-                            overwrite=overwrite)
-    lines = [f"classifier {out_c}: test macro-F1 {c['test']['window']['macro_f1']:.3f}" if c["test"] else
-             f"classifier {out_c}: trained (no test split)",
-             f"word selector {out_s}: test F1 {w['test']['f1']:.3f} AP {w['test']['average_precision']:.3f}"
-             if w["test"] else f"word selector {out_s}: trained (no test split)"]
-    return lines

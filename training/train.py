@@ -80,23 +80,38 @@ class Fitted:
         save_model_folder(self.model, self.tokenizer, path, self.word_head)
 
 
+WINDOW_CANDIDATES = (5, 3, 1)  # window=auto: the best on validation; ties go to the paper's five words
+
+
+def window_candidates(window) -> tuple[int, ...]:
+    if str(window) == "auto":
+        return WINDOW_CANDIDATES
+    if int(window) < 1:
+        raise TgtError(f"window={window}: expected auto, 1 (off) or more words")
+    return (int(window),)
+
+
 def fit(task: str, model, tok, train_words, frozen_targets, finetune_targets, val_words, val_targets,
-        settings: TrainSettings, window: int = 1, feature_cache=None, train_ids=None, val_ids=None) -> Fitted:
-    """Run the mode's loop; frozen mode records its word head in the config (config.word_head)."""
+        settings: TrainSettings, windows=(1,), feature_cache=None) -> Fitted:
+    """Run the mode's loop. The config records the smoothing window chosen with the best epoch and, in frozen
+    mode, the word head (config.word_head) and the token head's own window."""
     s = settings.resolved()
     if s.mode == "finetune":
-        return Fitted(model, tok, train_finetune(model, tok, task, train_words, finetune_targets, val_words,
-                                                 val_targets, s, window))
+        r = train_finetune(model, tok, task, train_words, finetune_targets, val_words, val_targets, s, windows)
+        model.config.smoothing_window = r.best_window
+        return Fitted(model, tok, r)
     head, word, token = train_frozen(model, tok, task, train_words, frozen_targets, val_words, val_targets, s,
-                                     window, feature_cache, train_ids, val_ids)
+                                     windows, feature_cache)
     model.config.word_head = {"type": "bigru", "layers": list(HEAD_LAYERS), "dim_in": 2 * model.config.hidden_size,
                               "hidden": s.head_hidden, "dropout": s.head_dropout, "file": WORD_HEAD_FILE}
+    model.config.smoothing_window = word.best_window
+    model.config.token_head_smoothing_window = token.best_window
     return Fitted(model, tok, word, head, token)
 
 
 # -- gesture-type classifier ----------------------------------------------------------------------------------
 def fit_classifier(examples: list[TextExample], encoder, settings: TrainSettings, augmentation: Augmentation,
-                   window: int = 5, feature_cache: dict | None = None) -> tuple[Fitted, int]:
+                   window="auto", feature_cache: dict | None = None) -> tuple[Fitted, int]:
     """-> (Fitted, number of augmented training texts). examples carry their splits."""
     train, val, _ = parts(examples)
     if not train:
@@ -105,12 +120,12 @@ def fit_classifier(examples: list[TextExample], encoder, settings: TrainSettings
     s = settings.resolved()
     aug = augment(train, augmentation, seed=s.seed)
     model = build_model(GESTURE_TYPE, enc, seed=s.seed, settings={
-        "smoothing_window": int(window), "augmentation": augmentation.as_dict(), "training_mode": s.mode,
+        "augmentation": augmentation.as_dict(), "training_mode": s.mode,
         "label_spec": {"labels": list(LABELS), "ignore_index": IGNORE}})
     targets = [np.array(e.labels) for e in aug]
     fitted = fit(GESTURE_TYPE, model, load_tokenizer(enc), [list(e.words) for e in aug], targets, targets,
-                 [list(e.words) for e in val], [np.array(e.labels) for e in val], s, window, feature_cache,
-                 [e.id for e in aug], [e.id for e in val])
+                 [list(e.words) for e in val], [np.array(e.labels) for e in val], s, window_candidates(window),
+                 feature_cache)
     return fitted, len(aug)
 
 
@@ -131,11 +146,10 @@ def classifier_test_metrics(clf: GestureTypeClassifier, texts: list[TextExample]
 
 
 def train_classifier(corpus, out, *, encoder=None, settings: TrainSettings = TrainSettings(),
-                     augmentation: Augmentation = Augmentation(), window: int = 5,
+                     augmentation: Augmentation = Augmentation(), window="auto",
                      data: DataSettings = DataSettings(), overwrite: bool = False, config: dict | None = None) -> dict:
     """Train, test and save the gesture-type classifier; returns metrics.json's content."""
-    if window < 1:
-        raise TgtError(f"window={window}: expected 1 (off) or more words")
+    window_candidates(window)  # fails early on a bad value
     settings = settings.resolved()
     examples = classifier_splits(load_examples(corpus, data), data)
     fitted, n_aug = fit_classifier(examples, encoder, settings, augmentation, window)
@@ -143,11 +157,13 @@ def train_classifier(corpus, out, *, encoder=None, settings: TrainSettings = Tra
     r = fitted.result
     metrics = {"task": GESTURE_TYPE, "mode": settings.mode, "splits": split_counts(examples),
                "augmented_train_texts": n_aug, "train_label_counts": _label_counts(examples),
-               "best_epoch": r.best_epoch, "val_macro_f1": r.best_val, "history": r.history,
+               "best_epoch": r.best_epoch, "val_macro_f1": r.best_val, "window": r.best_window,
+               "window_candidates": list(window_candidates(window)), "history": r.history,
                "test": classifier_test_metrics(classifier_of(fitted, settings), test) if test else None}
     if fitted.token_result is not None:  # what AutoModelForTokenClassification alone gives
         t = fitted.token_result
-        metrics["token_head"] = {"best_epoch": t.best_epoch, "val_macro_f1": t.best_val, "history": t.history,
+        metrics["token_head"] = {"best_epoch": t.best_epoch, "val_macro_f1": t.best_val, "window": t.best_window,
+                                 "history": t.history,
                                  "test": classifier_test_metrics(classifier_of(fitted, settings, False), test)
                                  if test else None}
     corpus = corpus_dir(corpus)

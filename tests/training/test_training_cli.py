@@ -24,7 +24,7 @@ def test_train_commands_print_their_summary(work, tiny_corpus, capsys, tmp_path)
          "augmentation.factor=2", "window=3", *TINY])
     last = capsys.readouterr().out.strip().splitlines()[-1]
     assert re.fullmatch(rf"classifier {tmp_path}/c: test macro-F1 \d\.\d{{3}} \(no window \d\.\d{{3}}\), "
-                        r"val \d\.\d{3}, \d+ train texts x2, frozen, best epoch [12]", last), last
+                        r"val \d\.\d{3}, window 3, \d+ train texts x2, frozen, best epoch [12]", last), last
     cfg = json.loads((tmp_path / "c" / "config.json").read_text())
     assert cfg["smoothing_window"] == 3 and cfg["augmentation"]["factor"] == 2
     assert (work / "models" / "classifier" / "model.safetensors").is_file()
@@ -89,3 +89,13 @@ def test_eval_with_fine_tuned_rows(work, tiny_corpus, capsys):
     lines = capsys.readouterr().out.strip().splitlines()
     ft = [l for l in lines if l.startswith("finetune")]
     assert len(ft) == 2 and all("retrained" in l for l in ft)
+
+
+def test_ablation_over_seeds(work, tiny_corpus):
+    from training.evaluate import evaluate_classifier
+
+    r = evaluate_classifier(work / "models" / "classifier", tiny_corpus, finetune_ablation=False, ablation_seeds=2,
+                            progress=False)
+    frozen = [row for row in r["ablation"] if row["mode"] == "frozen"]
+    assert all(row["seeds"] == 2 and row["window_sd"] >= 0 for row in frozen)
+    assert frozen[0]["source"] == "this model" and frozen[0]["train_s"] > 0  # its second seed was trained

@@ -44,7 +44,11 @@ def test_classifier_learns_beyond_the_majority(trained):
     majority_f1 = 2 * majority / (1 + majority) / 3  # macro-F1 of always answering the majority class
     assert test["macro_f1"] > majority_f1 + 0.3
     clf = load_classifier(trained[0] / "clf")
-    assert clf.window == 5 and clf.labels == ("Beat", "Imagistic", "No-Gesture")
+    assert clf.window == m["window"] in (1, 3, 5) and clf.labels == ("Beat", "Imagistic", "No-Gesture")
+    assert m["window_candidates"] == [5, 3, 1]
+    # the window kept is the best on validation at the best epoch
+    best = next(h for h in m["history"] if h["epoch"] == m["best_epoch"])
+    assert best["val_window"] == m["window"] and best["val_metric"] == m["val_macro_f1"]
     types = [t for t, _ in clf.predict_words("um so a big ball really important")]
     assert len(types) == 7
 
