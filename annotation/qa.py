@@ -28,7 +28,7 @@ log = logging.getLogger(__name__)
 
 TYPE_RGB = {"Beat": (59, 130, 246), "Imagistic": (34, 197, 94), "No-Gesture": (156, 163, 175)}
 QA_KEYS = {"corpus", "segment", "annotations", "out", "video_dir", "stream_2d", "stream_3d", "spawn", "screenshot"}
-from tgt_dataset.config import COMMON_KEYS  # noqa: E402
+from tgt_dataset.config import check_options  # noqa: E402
 
 
 def bones(skeleton_name: str) -> list[tuple[int, int]]:
@@ -216,9 +216,7 @@ def pick_segment(corpus, requested: str) -> str:
 
 
 def qa_annotations_command(cfg: dict) -> None:
-    unknown = set(cfg) - QA_KEYS - COMMON_KEYS
-    if unknown:
-        raise TgtError(f"qa annotations: unknown option(s) {', '.join(sorted(unknown))}; accepted: {', '.join(sorted(QA_KEYS))}")
+    check_options(cfg, QA_KEYS, "qa annotations")
     out = Path(cfg["out"])
     if out.suffix != ".rrd":
         raise TgtError(f"qa annotations: out must end in .rrd, got {out}")

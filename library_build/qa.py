@@ -243,13 +243,11 @@ def screenshot(rrd: Path, png: Path, size: str = "1600x1000", timeout: float = 1
 
 QA_KEYS = {"library", "out", "which", "clusters", "per_cluster", "beats", "no_gestures", "screenshot",
            "window_size"}
-from tgt_dataset.config import COMMON_KEYS  # noqa: E402
+from tgt_dataset.config import check_options  # noqa: E402
 
 
 def qa_library_command(cfg: dict) -> None:
-    unknown = set(cfg) - QA_KEYS - COMMON_KEYS
-    if unknown:
-        raise TgtError(f"qa library: unknown option(s) {', '.join(sorted(unknown))}; accepted: {', '.join(sorted(QA_KEYS))}")
+    check_options(cfg, QA_KEYS, "qa library")
     out = Path(cfg["out"])
     if out.suffix != ".rrd":
         raise TgtError(f"qa library: out={out} must end in .rrd")

@@ -28,18 +28,12 @@ from .model import Lifter, flops_per_frame, n_parameters
 from .train import TrainParams, plot_history, train_lifter
 
 log = logging.getLogger(__name__)
-from tgt_dataset.config import COMMON_KEYS  # noqa: E402
+from tgt_dataset.config import check_options  # noqa: E402
 INPUT_STREAM_KEPT_AS = "3d_input"  # a 3D stream already in the corpus is kept under this name
 
 
 def _check_keys(cfg: dict, command: str, keys: set[str]) -> None:
-    unknown = set(cfg) - keys - COMMON_KEYS
-    if unknown:
-        raise TgtError(f"{command}: unknown option(s) {', '.join(sorted(unknown))}; accepted: "
-                       f"{', '.join(sorted(keys))}")
-    missing = keys - set(cfg)
-    if missing:
-        raise TgtError(f"{command}: missing option(s) {', '.join(sorted(missing))}")
+    check_options(cfg, keys, command, require=True)
 
 
 def set_threads(n) -> None:
