@@ -89,3 +89,9 @@ def test_generate_after_demo_needs_only_the_workspace(demo, tmp_path):
         if method == "robot" and "robot_library" in r.stderr:
             pytest.skip("../shared/realdata/robot_library is absent: the robot baseline needs it")
         assert r.returncode == 0, r.stderr[-2000:]
+
+
+def test_demo_refuses_a_used_workspace(demo):
+    work, _ = demo
+    r = subprocess.run(TGT + ["demo", f"work={work}", "preset=tiny"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 1 and "is not empty" in r.stderr and "Traceback" not in r.stderr

@@ -55,6 +55,10 @@ def demo_command(cfg: dict) -> None:
 
     from .cli import available_commands, compose_config
 
+    work = Path(cfg["work"])
+    if not cfg["overwrite"] and work.is_dir() and any(work.iterdir()):
+        raise TgtError(f"workspace {work} is not empty (a previous demo?); pass work=<new dir>, or "
+                       "overwrite=true to rebuild every artifact in it")
     steps = demo_steps(cfg)
     cmds = available_commands()
     missing = [n for n, _ in steps if n not in cmds]
@@ -66,6 +70,10 @@ def demo_command(cfg: dict) -> None:
         if name not in cmds:
             print(f"== tgt {name}: not available in this checkout yet, skipped")
             continue
+        if name == "release" and (work / "releases" / str(cfg["release_version"])).exists():
+            print(f"\n== tgt release: {cfg['release_version']} exists and releases are immutable: skipped "
+                  "(release_version=<new> makes another)")
+            continue
         print(f"\n== tgt {name} " + " ".join(o for o in overrides if not o.startswith(("work=", "seed=", "workers=", "device="))))
         handler, config_name, _, _ = cmds[name]
         sub = compose_config(config_name, overrides)
@@ -73,7 +81,6 @@ def demo_command(cfg: dict) -> None:
         t0 = time.perf_counter()
         getattr(importlib.import_module(module), func)(sub)
         timings.append((name, time.perf_counter() - t0))
-    work = Path(cfg["work"])
     print("\n== demo finished in {:.0f} s".format(time.perf_counter() - t_all))
     for name, dt in timings:
         print(f"   {name:<22} {dt:7.1f} s")
