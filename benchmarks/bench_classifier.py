@@ -78,6 +78,7 @@ def main() -> None:
     ap.add_argument("--encoder", default=None, help="encoder spec (default: packaged MiniLM; 'tiny' for a smoke run)")
     ap.add_argument("--factor", type=int, default=6, help="augmentation factor")
     ap.add_argument("--epochs", type=int, default=15)
+    ap.add_argument("--patience", type=int, default=4, help="early stopping (0: all epochs)")
     args = ap.parse_args()
 
     import torch
@@ -99,7 +100,7 @@ def main() -> None:
         examples = classifier_splits(load_examples(corpus, data), data)
         train = [e for e in examples if e.split == "train"]
         test = [e for e in examples if e.split == "test"]
-        s = TrainSettings(epochs=args.epochs, progress=False)
+        s = TrainSettings(epochs=args.epochs, patience=args.patience, progress=False)
         t0 = time.perf_counter()
         fitted, n_aug = fit_classifier(examples, args.encoder, s, Augmentation(factor=args.factor))
         t_fit = time.perf_counter() - t0
@@ -127,8 +128,10 @@ def main() -> None:
         ("augmented training words", f"{sum(len(e.words) for e in train) * args.factor:,} (about)"),
         ("corpus build (s)", f"{t_make:.1f}" if not args.corpus else "-"),
         ("frozen: encode + cache (s)", f"{result.seconds['encode']:.1f}"),
-        (f"frozen: token head, {args.epochs} epochs (s)", f"{result.seconds.get('token_head', 0):.1f}"),
-        (f"frozen: word head, {args.epochs} epochs (s)", f"{result.seconds['train']:.1f}"),
+        (f"frozen: token head, {len(fitted.token_result.history)} of {args.epochs} epochs (s)",
+         f"{result.seconds.get('token_head', 0):.1f}"),
+        (f"frozen: word head, {len(result.history)} of {args.epochs} epochs, best {result.best_epoch} (s)",
+         f"{result.seconds['train']:.1f}"),
         ("frozen: total fit (s)", f"{t_fit:.1f}"),
         ("test macro-F1 (window 5 / none)", f"{m['window']['macro_f1']:.3f} / {m['no_window']['macro_f1']:.3f}"),
         ("prediction, batched (words/s)", f"{n_test_words / t_pred:,.0f}  ({n_test_words:,} words)"),

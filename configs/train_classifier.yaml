@@ -5,10 +5,11 @@ corpus: ${work}/annotated        # annotated corpus artifact (a `tgt synth` outp
 out: ${work}/models/classifier   # the model folder written (Hugging Face format, metrics, pictures)
 encoder: null                    # null: the packaged all-MiniLM-L6-v2; a local BERT folder (e.g. bert-base-uncased); tiny: small random BERT (tests)
 mode: frozen                     # frozen: encode once, cache word features, train the head (CPU); finetune: the whole encoder (GPU)
-epochs: null                     # null: 30 (frozen) or 3 (finetune)
+epochs: null                     # null: 15 (frozen) or 3 (finetune)
 lr: null                         # null: 1e-3 (frozen head) or 3e-5 (finetune)
-batch_size: null                 # null: 256 words (frozen) or 16 texts (finetune)
+batch_size: null                 # texts per step; null: 32 (frozen) or 16 (finetune)
 weight_decay: 0.01               # AdamW weight decay
+patience: 4                      # stop after this many epochs without a better validation score (0: run all epochs)
 class_weights: balanced          # balanced: inverse class frequency in the loss (macro-F1 is the target); none
 max_tokens: 256                  # longest sub-token sequence per forward pass; longer texts are cut into chunks
 window: auto                     # smoothing of the predictions over a sliding window of words: auto = the best of 5, 3, 1 on validation (5 is the paper's); or a number (1 = off)

@@ -5,10 +5,11 @@ corpus: ${work}/annotated          # annotated corpus artifact (a `tgt synth` ou
 out: ${work}/models/word_selector  # the model folder written (Hugging Face format, metrics, curves)
 encoder: null                      # null: the packaged all-MiniLM-L6-v2; a local BERT folder; tiny: small random BERT (tests)
 mode: frozen                       # frozen: cached features, train the head (CPU); finetune: whole encoder, per-token BCE (GPU)
-epochs: null                       # null: 30 (frozen) or 3 (finetune)
+epochs: null                       # null: 15 (frozen) or 3 (finetune)
 lr: null                           # null: 1e-3 (frozen head) or 3e-5 (finetune)
-batch_size: null                   # null: 256 words (frozen) or 16 texts (finetune)
+batch_size: null                   # texts per step; null: 32 (frozen) or 16 (finetune)
 weight_decay: 0.01                 # AdamW weight decay
+patience: 4                        # stop after this many epochs without a better validation score (0: run all epochs)
 class_weights: none                # none: plain BCE as in the paper; balanced: positive weight = negatives / positives
 max_tokens: 256                    # longest sub-token sequence per forward pass; longer texts are cut into chunks
 texts: with_remark                 # with_remark: texts with an Imagistic gesture's representative words (the authors'); all

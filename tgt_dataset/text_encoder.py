@@ -428,8 +428,9 @@ class _WordModel:
         def fn(inputs, word_index, n):
             return pooled_layers(bert, inputs, word_index, n, self.head_layers)
 
-        limit = min(int(self.max_tokens), int(self.model.config.max_position_embeddings))
-        feats = run_word_batches(self.tokenizer, texts, limit, fn, self.model.config.hidden_size * len(self.head_layers),
+        cfg = self.model.config
+        limit = min(int(self.max_tokens), int(cfg.max_position_embeddings))
+        feats = run_word_batches(self.tokenizer, texts, limit, fn, cfg.hidden_size * len(self.head_layers),
                                  batch_size, self.device, progress, desc="predicting")
         return self.word_head.logits_per_text(feats)
 

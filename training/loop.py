@@ -48,6 +48,7 @@ class TrainSettings:
     warmup: float = 0.1  # fine-tune: fraction of steps of linear warm-up
     head_hidden: int = 64  # frozen: GRU units per direction of the word head
     head_dropout: float = 0.3  # frozen: dropout on the word head's input and output
+    patience: int = 4  # stop after this many epochs without a better validation score (0: never)
     max_tokens: int = 256
     encode_batch: int = 32
     seed: int = 0
@@ -146,9 +147,8 @@ def train_frozen(model: BertWordTagger, tokenizer, task: str, train_words: list[
         token = _train_token_head(model, task, [f[:, -d:] for f in ftrain], y_all, [f[:, -d:] for f in fval],
                                   val_targets, weights, s, windows)
         t2 = time.perf_counter()
-        with torch.random.fork_rng(devices=[]):
-            torch.manual_seed(s.seed)
-            head = word_head_class()(2 * d, model.config.num_labels, s.head_hidden, s.head_dropout).to(s.device)
+        torch.manual_seed(s.seed)  # the word head does not depend on how long the token head trained
+        head = word_head_class()(2 * d, model.config.num_labels, s.head_hidden, s.head_dropout).to(s.device)
         word = _train_word_head(head, task, ftrain, train_targets, fval, val_targets, weights, s, windows)
     model.eval()
     word.seconds = {"encode": t1 - t0, "train": time.perf_counter() - t2, "token_head": t2 - t1}
@@ -181,6 +181,8 @@ def _train_token_head(model, task, ftrain, y_all, fval, val_targets, weights, s,
         with torch.no_grad():
             vlog = [head(torch.from_numpy(f).to(s.device).float()).cpu().numpy() for f in fval]
         best = _record(result, epoch, total / max(n, 1), task, vlog, val_targets, weights, windows, head, best, bar)
+        if _patience_out(result, epoch, s):
+            break
     if best is not None:
         head.load_state_dict(best)
     return result
@@ -212,10 +214,16 @@ def _train_word_head(head, task, ftrain, train_targets, fval, val_targets, weigh
         head.eval()
         vlog = head.logits_per_text([f.astype(np.float32) for f in fval]) if fval else []
         best = _record(result, epoch, total / max(n, 1), task, vlog, val_targets, weights, windows, head, best, bar)
+        if _patience_out(result, epoch, s):
+            break
     if best is not None:
         head.load_state_dict(best)
     head.eval()
     return result
+
+
+def _patience_out(result: TrainResult, epoch: int, s: TrainSettings) -> bool:
+    return bool(s.patience) and result.best_val is not None and epoch - result.best_epoch >= s.patience
 
 
 @contextmanager
@@ -345,7 +353,7 @@ def train_finetune(model: BertWordTagger, tokenizer, task: str, train_words: lis
         vlog = model_word_logits(model, tokenizer, val_words, limit, 32, s.device) if val_words else []
         best_state = _record(result, epoch, total / max(n, 1), task, vlog, val_targets, weights, windows,
                              model, best_state, bar)
-        if done >= steps:
+        if done >= steps or _patience_out(result, epoch, s):
             break
     if best_state is not None:
         model.load_state_dict(best_state)

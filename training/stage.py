@@ -9,6 +9,7 @@ from pathlib import Path
 from tgt_dataset.artifacts import artifact_writer
 from tgt_dataset.errors import TgtError
 from tgt_dataset.text_encoder import resolve_device, split_words
+from tgt_dataset.workspace import work_path
 
 from .augment import Augmentation
 from .loop import TrainSettings
@@ -17,8 +18,8 @@ from .selector import train_word_selector
 from .train import DataSettings, train_classifier
 
 COMMON = {"work", "overwrite", "seed", "device", "workers", "log_level"}
-TRAIN_KEYS = {"corpus", "out", "encoder", "mode", "epochs", "lr", "batch_size", "weight_decay", "class_weights",
-              "max_tokens", "sources", "split", "progress"}
+TRAIN_KEYS = {"corpus", "out", "encoder", "mode", "epochs", "lr", "batch_size", "weight_decay", "patience",
+              "class_weights", "max_tokens", "sources", "split", "progress"}
 CLASSIFIER_KEYS = TRAIN_KEYS | {"window", "augmentation", "uncovered"}
 SELECTOR_KEYS = TRAIN_KEYS | {"texts", "threshold"}
 PREDICT_KEYS = {"model", "word_selector", "text", "window"}
@@ -38,7 +39,8 @@ def _check(cfg: dict, keys: set, command: str) -> None:
 
 def _settings(cfg: dict) -> TrainSettings:
     return TrainSettings(mode=str(cfg["mode"]), epochs=cfg["epochs"], lr=cfg["lr"], batch_size=cfg["batch_size"],
-                         weight_decay=float(cfg["weight_decay"]), class_weights=str(cfg["class_weights"]),
+                         weight_decay=float(cfg["weight_decay"]), patience=int(cfg["patience"]),
+                         class_weights=str(cfg["class_weights"]),
                          max_tokens=int(cfg["max_tokens"]), seed=int(cfg["seed"]),
                          device=resolve_device(cfg["device"]), progress=bool(cfg["progress"])).resolved()
 
@@ -92,7 +94,7 @@ def _selector_path(spec, work) -> Path | None:
     if spec in (None, "", "null", "none"):
         return None
     if spec == "auto":
-        p = Path(work) / "models" / "word_selector"
+        p = work_path(work, "word_selector")
         return p if (p / "config.json").is_file() else None
     p = Path(spec)
     if not (p / "config.json").is_file():

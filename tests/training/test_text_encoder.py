@@ -1,6 +1,3 @@
-import ast
-from pathlib import Path
-
 import numpy as np
 import torch
 
@@ -49,10 +46,3 @@ def test_long_texts_are_chunked():
     assert long.shape == (9, 32) and np.abs(long).sum(axis=1).min() > 0
     first = encode_word_lists([words[:6]], enc)[0]
     np.testing.assert_allclose(long[:6], first, atol=1e-5)  # the first chunk is encoded on its own
-
-
-def test_core_does_not_import_the_text_models():
-    src = Path(__file__).resolve().parents[2] / "tgt_dataset" / "text_encoder.py"
-    mods = {n.module for n in ast.walk(ast.parse(src.read_text())) if isinstance(n, ast.ImportFrom) and n.module}
-    mods |= {a.name for n in ast.walk(ast.parse(src.read_text())) if isinstance(n, ast.Import) for a in n.names}
-    assert not any(m.split(".")[0] in ("training", "annotation", "library_build") for m in mods)

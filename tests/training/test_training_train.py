@@ -31,7 +31,8 @@ def test_classifier_artifact(trained):
     assert read_stage(d / "clf")["stage"] == "train_classifier"
     saved = json.loads((d / "clf" / "metrics.json").read_text())
     assert saved["splits"] == m["splits"] and saved["augmented_train_texts"] == 6 * m["splits"]["train"]
-    assert len(saved["history"]) == 10 and 1 <= saved["best_epoch"] <= 10
+    assert 1 <= saved["best_epoch"] <= len(saved["history"]) <= 10
+    assert len(saved["history"]) == 10 or len(saved["history"]) == saved["best_epoch"] + 4  # early stop
     assert saved["token_head"]["test"]["window"]["n_words"] == saved["test"]["window"]["n_words"]
     cfg = json.loads((d / "clf" / "config.json").read_text())
     assert cfg["word_head"]["layers"] == [0, -1] and cfg["word_head"]["dim_in"] == 64
