@@ -12,7 +12,7 @@ from dataclasses import asdict
 
 import numpy as np
 
-from tgt_dataset.artifacts import artifact_writer
+from tgt_dataset.artifacts import artifact_writer, check_can_write
 from tgt_dataset.errors import TgtError
 from tgt_dataset.text_encoder import load_tokenizer, resolve_encoder, word_token_ids
 
@@ -87,6 +87,7 @@ def word_prior_scores(train: list[TextExample], texts: list[TextExample], tokeni
 def train_word_selector(corpus, out, *, encoder=None, settings: TrainSettings = TrainSettings(),
                         data: DataSettings = DataSettings(split_by="paper"), texts: str = "with_remark",
                         threshold="auto", overwrite: bool = False, config: dict | None = None) -> dict:
+    check_can_write(out, overwrite)  # before minutes of training, not after
     settings = settings.resolved()
     examples = selector_splits(selector_examples(load_examples(corpus, data), texts), data)
     fitted, dropped = fit_word_selector(examples, encoder, settings)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from tgt_dataset.artifacts import artifact_writer
+from tgt_dataset.artifacts import artifact_writer, check_can_write
 from tgt_dataset.errors import TgtError
 from tgt_dataset.text_encoder import resolve_device, split_words
 from tgt_dataset.workspace import work_path
@@ -146,6 +146,8 @@ def eval_classifier_command(cfg: dict) -> None:
     from .evaluate import evaluate_classifier, evaluate_word_selector
 
     _check(cfg, EVAL_KEYS, "eval classifier")
+    if cfg["out"]:
+        check_can_write(cfg["out"], bool(cfg["overwrite"]))
     device = resolve_device(cfg["device"])
     af = cfg["ablation_finetune"]
     r = evaluate_classifier(cfg["model"], cfg["corpus"], train_corpus=cfg["train_corpus"], encoder=cfg["encoder"],

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tgt_dataset.artifacts import artifact_writer
+from tgt_dataset.artifacts import artifact_writer, check_can_write
 from tgt_dataset.corpus import read_corpus
 from tgt_dataset.errors import TgtError
 from tgt_dataset.text_encoder import WORD_HEAD_FILE, load_tokenizer, resolve_encoder
@@ -150,6 +150,7 @@ def train_classifier(corpus, out, *, encoder=None, settings: TrainSettings = Tra
                      data: DataSettings = DataSettings(), overwrite: bool = False, config: dict | None = None) -> dict:
     """Train, test and save the gesture-type classifier; returns metrics.json's content."""
     window_candidates(window)  # fails early on a bad value
+    check_can_write(out, overwrite)  # before minutes of training, not after
     settings = settings.resolved()
     examples = classifier_splits(load_examples(corpus, data), data)
     fitted, n_aug = fit_classifier(examples, encoder, settings, augmentation, window)

@@ -108,6 +108,12 @@ def _drag(driver, t0: float, t1: float):
     return r["width"]
 
 
+def _wait_for(driver, element_id: str, seconds: float = 20.0):
+    from selenium.webdriver.support.ui import WebDriverWait
+
+    return WebDriverWait(driver, seconds).until(lambda d: d.find_elements("id", element_id))
+
+
 def test_mark_type_pick_words_and_submit(browser):
     driver, server = browser
     server.posts.clear()
@@ -121,7 +127,7 @@ def test_mark_type_pick_words_and_submit(browser):
     driver.find_element("id", "type-1-Beat").click()
     driver.find_element("id", "comment").send_keys("ok")
     driver.find_element("id", "submit-btn").click()
-    driver.find_element("id", "done")  # the endpoint's page loaded: the form was posted
+    _wait_for(driver, "done")  # the endpoint's page loaded: the form was posted (navigation is asynchronous)
     assert len(server.posts) == 1
     path, form = server.posts[0]
     assert path == "/mturk/externalSubmit"

@@ -72,9 +72,17 @@ def test_training_is_reproducible(trained, tiny_corpus, tmp_path):
     assert a == json.loads((d / "clf" / "metrics.json").read_text())
 
 
-def test_refuses_to_overwrite_and_leaves_nothing_on_bad_input(trained, tiny_corpus, corpus_writer, tmp_path):
-    with pytest.raises(ArtifactExistsError):
-        train_classifier(tiny_corpus, trained[0] / "clf", encoder="tiny", settings=FAST)
+def test_refuses_to_overwrite_and_leaves_nothing_on_bad_input(trained, tiny_corpus, corpus_writer, tmp_path,
+                                                               monkeypatch):
+    import training.train as train_module
+
+    def must_not_train(*a, **kw):
+        raise AssertionError("training started although the output exists")
+
+    with monkeypatch.context() as m:
+        m.setattr(train_module, "fit_classifier", must_not_train)  # refused before training, not after
+        with pytest.raises(ArtifactExistsError):
+            train_classifier(tiny_corpus, trained[0] / "clf", encoder="tiny", settings=FAST)
     bare = corpus_writer(tmp_path / "bare", n_videos=2)
     import pandas as pd
 
