@@ -40,6 +40,21 @@ def test_prepare_clip_makes_root_relative_canonical():
         prepare_clip("c", "g", p[..., :2], 25.0, space="image_px")
 
 
+def test_the_root_is_the_hip_midpoint_whatever_the_rig_calls_its_pelvis():
+    p = gesture_motion(0.4, seed=2).astype(np.float64)
+    kinect_like = p.copy()
+    kinect_like[:, J("pelvis")] += np.array([0.0, 0.02, -0.035])  # spineBase: behind and above the hip joints
+    a, b = prepare_clip("a", "g", p, 25.0), prepare_clip("b", "g", kinect_like, 25.0)
+    np.testing.assert_allclose(a.positions, b.positions, atol=1e-5)
+    mid = 0.5 * (b.positions[:, J("l_hip")] + b.positions[:, J("r_hip")])
+    np.testing.assert_allclose(mid, 0.0, atol=1e-5)
+    no_hips = kinect_like.copy()
+    no_hips[:, [J("l_hip"), J("r_hip")]] = np.nan  # without hips the rig's own root stays
+    c = prepare_clip("c", "g", no_hips, 25.0)
+    np.testing.assert_allclose(c.positions[:, J("pelvis")], 0.0, atol=1e-6)
+    assert len(c.positions) == len(p)
+
+
 def test_normalise_2d_is_scale_and_shift_invariant():
     uv = np.random.default_rng(0).uniform(100, 600, size=(4, 13, 2))
     n1, origin, scale = normalise_2d(uv)
@@ -141,7 +156,7 @@ def test_keep_2d_xy_takes_seen_joints_from_the_2d_and_depth_from_the_network():
     mean = v.target.mean(0)
     net = v.target + np.random.default_rng(1).normal(0, 0.05, v.target.shape)  # a "network" guess
     out = keep_2d_xy(net, v.uv, mean)
-    base = backproject_2d(v.uv, mean)
+    base = backproject_2d(v.uv, mean, "longest")
     np.testing.assert_allclose(out[..., 2], net[..., 2])
     np.testing.assert_allclose(out[:, J("l_wrist"), :2], base[:, J("l_wrist"), :2])
     np.testing.assert_allclose(out[:, J("spine")], net[:, J("spine")])  # not a detector joint
@@ -149,5 +164,28 @@ def test_keep_2d_xy_takes_seen_joints_from_the_2d_and_depth_from_the_network():
     uv[:, [J("pelvis"), J("l_hip"), J("r_hip")]] = np.nan  # legs out of frame
     out = keep_2d_xy(net, uv, mean)
     np.testing.assert_allclose(out[:, J("neck"), :2], net[:, J("neck"), :2])  # anchored on the network's neck
+    base = backproject_2d(uv, mean, "longest")  # no 2D pelvis: the shoulders' scale
+    np.testing.assert_allclose(base, backproject_2d(uv, mean, "shoulders"))
     rel = base - base[:, J("neck"):J("neck") + 1]
     np.testing.assert_allclose(out[:, J("l_wrist"), :2] - out[:, J("neck"), :2], rel[:, J("l_wrist"), :2])
+
+
+def test_trunk_scale_undoes_the_shoulders_foreshortening_of_a_turned_speaker():
+    from tgt_dataset.lifting.cameras import CameraRanges
+    from tgt_dataset.lifting.data import backproject_2d, metres_per_unit
+
+    p = gesture_motion(0.4, seed=3).astype(np.float64)
+    trunk = np.linalg.norm(p[:, J("neck")] - p[:, J("pelvis")], axis=-1)
+    mean = p.mean(0)
+    errors = {}
+    for yaw in (0.0, 40.0):
+        ranges = CameraRanges(yaw_deg=(yaw, yaw), roll_deg=(0.0, 0.0))
+        v = make_views(p, np.ones(p.shape[:2], bool), np.random.default_rng(0), ranges)
+        for scale in ("shoulders", "longest"):
+            b = backproject_2d(v.uv, mean, scale)
+            errors[yaw, scale] = np.median(np.abs(np.linalg.norm(b[:, J("neck"), :2], axis=-1) / trunk - 1))
+        assert (metres_per_unit(v.uv, mean, "longest") <= metres_per_unit(v.uv, mean, "shoulders") + 1e-12).all()
+    assert errors[40.0, "shoulders"] > 0.15  # turned 40 deg: the shoulders look ~25% narrower, the trunk longer
+    assert errors[40.0, "longest"] < 0.06 and errors[0.0, "longest"] < 0.06
+    with pytest.raises(TgtError, match="scale must be"):
+        metres_per_unit(v.uv, mean, "ears")

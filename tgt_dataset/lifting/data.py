@@ -65,6 +65,18 @@ def complete_canonical(positions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return p, measured
 
 
+def hip_centre_root(positions: np.ndarray) -> np.ndarray:
+    """The root (pelvis) is the midpoint of the hips wherever both are known, as OpenPose's MidHip (the
+    detector joint the lifter sees as the pelvis) is defined. Rigs put their own root elsewhere (Kinect's
+    spineBase lies 3-4 cm behind the hip joints, a Blender rig's 10 cm above them): no 2D shows that offset,
+    so a root taken from the rig would count a convention as depth error."""
+    p = np.array(positions, dtype=np.float64, copy=True)
+    mid = 0.5 * (p[:, J("l_hip")] + p[:, J("r_hip")])
+    have = ~np.isnan(mid).any(-1)
+    p[have, J("pelvis")] = mid[have]
+    return p
+
+
 def face_forward(positions: np.ndarray) -> np.ndarray:
     """Turn each frame about the vertical so the body faces +z: the mean of the shoulder and hip left-right
     vectors, projected on the floor, is made +x. Keeps cameras TED-like (frontal) whatever way a mocap actor
@@ -90,6 +102,7 @@ def prepare_clip(name: str, group: str, positions: np.ndarray, fps: float, skele
     p, measured = complete_canonical(p)
     if scored is not None:
         measured &= np.asarray(scored, dtype=bool)
+    p = hip_centre_root(p)
     keep = ~np.isnan(p[:, [J("pelvis"), J("neck"), J("l_shoulder"), J("r_shoulder")]]).any(axis=(1, 2))
     p, measured = p[keep], measured[keep]
     p = p - p[:, J("pelvis"):J("pelvis") + 1]
@@ -303,14 +316,37 @@ def full_pose(flat: np.ndarray) -> np.ndarray:
     return out
 
 
-def backproject_2d(uv: np.ndarray, mean_pose: np.ndarray) -> np.ndarray:
-    """The "2D + mean depth" pose: x, y from the 2D (neck-centred, one neck-to-shoulder length = the mean
-    pose's), z from the mean pose; joints missing in 2D from the mean pose. uv (N, 13, 2) px, mean_pose
-    (13, 3) root-relative -> (N, 13, 3) root-relative in camera-aligned project axes."""
-    norm, _, _ = normalise_2d(uv)
+def metres_per_unit(uv: np.ndarray, mean_pose: np.ndarray, scale: str = "shoulders") -> np.ndarray:
+    """Metres per normalised 2D unit (one neck-to-shoulder length in the image), per frame.
+    - "shoulders": the mean pose's neck-to-shoulder length (the normaliser's own unit);
+    - "longest": also the trunk: foreshortening only ever shortens a 2D length, and the shoulders shorten
+      when the speaker turns (yaw), the trunk (neck to pelvis) when they lean; so of the two length ratios
+      (2D length / mean-pose length) the larger is the better px-per-metre estimate. Frames without a 2D
+      pelvis (upper-body mode) fall back to the shoulders."""
     mean_pose = np.asarray(mean_pose, dtype=np.float64)
     unit = np.mean([np.linalg.norm(mean_pose[J(s)] - mean_pose[J("neck")]) for s in ("l_shoulder", "r_shoulder")])
-    xy = np.stack([norm[..., 0], -norm[..., 1]], -1) * unit  # neck-relative metres, y up
+    per_frame = np.full(len(uv), unit)
+    if scale == "shoulders":
+        return per_frame
+    if scale != "longest":
+        raise TgtError(f"scale must be 'shoulders' or 'longest', got {scale!r}")
+    norm, _, _ = normalise_2d(uv)
+    trunk_2d = np.linalg.norm(norm[:, J("pelvis")], axis=-1)  # the neck is the origin: in shoulder units
+    trunk_m = np.linalg.norm(mean_pose[J("pelvis")] - mean_pose[J("neck")])
+    # shoulder ratio = 1 / unit, trunk ratio = trunk_2d / trunk_m (2D units per metre): take the larger
+    with np.errstate(invalid="ignore"):
+        per_unit_trunk = trunk_m / trunk_2d
+    return np.where(np.isfinite(per_unit_trunk) & (per_unit_trunk < unit), per_unit_trunk, unit)
+
+
+def backproject_2d(uv: np.ndarray, mean_pose: np.ndarray, scale: str = "shoulders") -> np.ndarray:
+    """The "2D + mean depth" pose: x, y from the 2D (neck-centred, in metres by `metres_per_unit`), z from
+    the mean pose; joints missing in 2D from the mean pose. uv (N, 13, 2) px, mean_pose (13, 3)
+    root-relative -> (N, 13, 3) root-relative in camera-aligned project axes."""
+    norm, _, _ = normalise_2d(uv)
+    mean_pose = np.asarray(mean_pose, dtype=np.float64)
+    unit = metres_per_unit(uv, mean_pose, scale)
+    xy = np.stack([norm[..., 0], -norm[..., 1]], -1) * unit[:, None, None]  # neck-relative metres, y up
     rel = np.broadcast_to(mean_pose - mean_pose[J("neck")], (len(uv), N_CANON, 3)).copy()
     have = np.isfinite(xy).all(-1)
     rel[..., :2] = np.where(have[..., None], xy, rel[..., :2])
@@ -318,12 +354,12 @@ def backproject_2d(uv: np.ndarray, mean_pose: np.ndarray) -> np.ndarray:
     return rel - rel[:, J("pelvis"):J("pelvis") + 1]
 
 
-def keep_2d_xy(pose: np.ndarray, uv: np.ndarray, mean_pose: np.ndarray) -> np.ndarray:
+def keep_2d_xy(pose: np.ndarray, uv: np.ndarray, mean_pose: np.ndarray, scale: str = "longest") -> np.ndarray:
     """Replace the lifted x, y of every joint seen in 2D by its 2D position (neck-relative, scaled as in
     `backproject_2d`), keeping the lifted depth: the network then decides depth only. The neck is placed
     where the 2D pelvis puts it, or where the network put it when the 2D has no pelvis."""
     pose = np.array(pose, dtype=np.float64, copy=True)
-    base = backproject_2d(uv, mean_pose)
+    base = backproject_2d(uv, mean_pose, scale)
     seen = np.isfinite(np.asarray(uv, dtype=np.float64)).all(-1)
     seen[:, J("pelvis")] = False  # the origin either way
     seen[:, J("spine")] = False  # not a detector joint: rebuilt from pelvis and neck, a rough guess

@@ -2,7 +2,10 @@
 P-MPJPE per joint next to two references computed on the same views:
 - `mean pose`: the training mean pose for every frame;
 - `2D + mean depth`: x, y from the 2D (neck-centred, scaled by the mean pose's neck-to-shoulder length),
-  z from the mean pose (the answer of a lifter that learnt nothing about depth).
+  z from the mean pose (the answer of a lifter that learnt nothing about depth);
+- `2D (trunk scale) + mean depth`: the same with the lifter's own metric scale (`metres_per_unit`
+  "longest": the larger of the shoulder and trunk length ratios), which the lifter with `xy_from_2d` uses
+  for its x, y: the lifter's margin over this one is its depth alone.
 """
 
 from __future__ import annotations
@@ -23,7 +26,7 @@ from .metrics import mpjpe, p_mpjpe
 from .model import Lifter
 
 log = logging.getLogger(__name__)
-METHODS = ("lifter", "mean pose", "2D + mean depth")
+METHODS = ("lifter", "mean pose", "2D + mean depth", "2D (trunk scale) + mean depth")
 
 
 # -- inputs -------------------------------------------------------------------------------------------------
@@ -109,7 +112,8 @@ def evaluate_lifter(lifter: Lifter, clips: list[MotionClip], ranges: CameraRange
     mean = lifter.mean_pose
     preds = {"lifter": lifter.predict(uv),
              "mean pose": np.broadcast_to(mean, views.target.shape).copy(),
-             "2D + mean depth": backproject_2d(uv, mean)}
+             "2D + mean depth": backproject_2d(uv, mean),
+             "2D (trunk scale) + mean depth": backproject_2d(uv, mean, "longest")}
     scored = np.zeros(13, dtype=bool)
     scored[OUT_IDX[lifter.trained_outputs]] = True
     mask = views.measured & scored[None]
@@ -128,11 +132,12 @@ def evaluate_lifter(lifter: Lifter, clips: list[MotionClip], ranges: CameraRange
 
 def format_table(res: EvalResult) -> str:
     """Per-joint MPJPE / P-MPJPE (mm) of the lifter and both references, then the means."""
-    head = f"{'joint':<12}" + "".join(f"{m + ' MPJPE':>24}{'P-MPJPE':>9}" for m in METHODS)
+    w = {m: len(m) + 8 for m in METHODS}  # "<method> MPJPE" right-aligned, then P-MPJPE
+    head = f"{'joint':<12}" + "".join(f"{m + ' MPJPE':>{w[m]}}{'P-MPJPE':>9}" for m in METHODS)
     lines = [head, "-" * len(head)]
     for i, n in enumerate(res.joints):
-        lines.append(f"{n:<12}" + "".join(f"{res.per_joint_mpjpe_mm[m][i]:>24.1f}{res.per_joint_p_mpjpe_mm[m][i]:>9.1f}"
-                                          for m in METHODS))
+        lines.append(f"{n:<12}" + "".join(f"{res.per_joint_mpjpe_mm[m][i]:>{w[m]}.1f}"
+                                          f"{res.per_joint_p_mpjpe_mm[m][i]:>9.1f}" for m in METHODS))
     lines.append("-" * len(head))
-    lines.append(f"{'mean':<12}" + "".join(f"{res.mpjpe_mm[m]:>24.1f}{res.p_mpjpe_mm[m]:>9.1f}" for m in METHODS))
+    lines.append(f"{'mean':<12}" + "".join(f"{res.mpjpe_mm[m]:>{w[m]}.1f}{res.p_mpjpe_mm[m]:>9.1f}" for m in METHODS))
     return "\n".join(lines)
