@@ -54,4 +54,6 @@ augment:              # 3D variation of each training pose before projection
   lean_deg: 8.0         # upper body tilted forward/back and sideways by up to this
   joint_offset_m: 0.05  # each trunk joint moved on its own by up to this (arms 30%, vertical 1.5x): rigs and
                         # detectors place "the neck" or "the hips" differently, which must not read as depth
+  neck_back_m: 0.03     # neck, head and nose moved back by this first (synthetic necks sit 2 cm in front of the
+                        # shoulders, Kinect and BVH rigs' 0-2 cm behind them; docs/lifting.md)
 threads: 0                     # torch CPU threads; 0 = torch's default (one per core). 1 is faster on a busy machine

@@ -40,12 +40,24 @@ def test_scale_bones_scales_each_bone_and_keeps_directions():
 def test_arm_reposing_keeps_bone_lengths():
     p = gesture_motion(2.0, seed=3).astype(np.float64)
     aug = Augment(mirror_prob=0.0, bone_scale=0.0, trunk_scale=0.0, body_scale=0.0, free_arm_prob=0.0, arm_prob=1.0,
-                  lean_deg=0.0, joint_offset_m=0.0)
+                  lean_deg=0.0, joint_offset_m=0.0, neck_back_m=0.0)
     q = augment_poses(p, np.random.default_rng(0), aug)
     assert np.abs(q - p).max() > 0.05
     for a, b in (("l_elbow", "l_shoulder"), ("l_wrist", "l_elbow"), ("r_wrist", "r_elbow")):
         np.testing.assert_allclose(_len(q, a, b), _len(p, a, b), atol=1e-9)
     np.testing.assert_allclose(q[:, J("neck")], p[:, J("neck")])
+
+
+def test_neck_back_moves_neck_head_and_nose_only():
+    p = gesture_motion(1.0, seed=4).astype(np.float64)
+    from dataclasses import replace
+
+    q = augment_poses(p, np.random.default_rng(0), replace(NO_AUGMENT, neck_back_m=0.03))
+    moved = [J("neck"), J("head"), J("nose")]
+    np.testing.assert_allclose(q[:, moved, 2], p[:, moved, 2] - 0.03)
+    np.testing.assert_allclose(q[:, moved, :2], p[:, moved, :2])
+    rest = [j for j in range(p.shape[1]) if j not in moved]
+    np.testing.assert_allclose(q[:, rest], p[:, rest])
 
 
 def test_no_augment_is_identity_and_seeded():

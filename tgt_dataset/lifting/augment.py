@@ -35,6 +35,8 @@ class Augment:
     lean_deg: float = 8.0  # upper body tilted forward/back and sideways by up to this
     joint_offset_m: float = 0.05  # each torso joint moved by up to this (arms 30%, y 1.5x): rigs and
     # detectors put "the neck" or "the hip" in different places, which must not read as depth
+    neck_back_m: float = 0.03  # neck, head and nose moved back (-z) by this before anything else: the synthetic
+    # speakers' neck sits 2 cm in front of their shoulders, real rigs' 0-2 cm behind them (see docs/lifting.md)
 
     @classmethod
     def from_dict(cls, d: dict | None) -> "Augment":
@@ -49,7 +51,7 @@ class Augment:
         return a
 
 
-NO_AUGMENT = Augment(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+NO_AUGMENT = Augment(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 # How far each joint may move under `joint_offset_m` (1 = the full amount); the pelvis is the origin.
 OFFSET_WEIGHT = np.array([0.0 if n == "pelvis" else 0.3 if n.endswith(("elbow", "wrist")) else 1.0
                           for n in CANONICAL.joint_names])
@@ -133,6 +135,8 @@ def augment_poses(poses: np.ndarray, rng: np.random.Generator, aug: Augment) -> 
     n = len(p)
     if n == 0:
         return p
+    if aug.neck_back_m:
+        p[:, [J("neck"), J("head"), J("nose")], 2] -= aug.neck_back_m
     flip = rng.random(n) < aug.mirror_prob
     p[flip] = mirror(p[flip])
     if aug.bone_scale > 0 or aug.trunk_scale > 0 or aug.body_scale > 0:

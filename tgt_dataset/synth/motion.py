@@ -292,7 +292,7 @@ def body_motion(tracks: dict[str, HandTrack], hits: list[float], spk: Speaker, n
     for s in "lr":
         side = _SIDE[s]
         R_sh = R_torso @ _rz(side * 1.2 * breath)  # shoulders rise a little with each breath
-        shoulder = neck + _mv(R_sh, np.array([side * spk.shoulder_half, -0.015, 0.01]))
+        shoulder = neck + _mv(R_sh, np.array([side * spk.shoulder_half, -0.015, -0.02]))
         target = _mv(R_torso, tracks[s].sample(t) + drift[s])
         pole = _mv(R_torso, np.array([side * 0.5, -1.0, -0.35]) / np.sqrt(0.25 + 1 + 0.1225))
         elbow, wrist = two_bone_ik(shoulder, target, spk.upper_arm, spk.forearm, pole)
