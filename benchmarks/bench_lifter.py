@@ -173,8 +173,9 @@ def main() -> None:
     sets = {"synthetic, held-out speakers": val, **{k: [c for f in v for c in read_eval_motion(f)]
                                                     for k, v in real_sets().items()}}
     print("\nQuality (held-out cameras, mm). Columns: MPJPE / P-MPJPE")
-    print("| motion | poses | lifter | mean pose | 2D + mean depth | lifter, noisy 2D | lifter, upper-body mode |")
-    print("|---|---:|---:|---:|---:|---:|---:|")
+    print("| motion | poses | lifter | mean pose | 2D + mean depth | 2D (trunk scale) + mean depth | lifter, noisy 2D "
+          "| lifter, upper-body mode |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
     from tgt_dataset.lifting.data import Noise
     for name, cl in sets.items():
         r = evaluate_lifter(lifter, cl)
@@ -183,7 +184,8 @@ def main() -> None:
 
         def f(res, m="lifter"):
             return f"{res.mpjpe_mm[m]:.0f} / {res.p_mpjpe_mm[m]:.0f}"
-        print(f"| {name} | {r.poses} | {f(r)} | {f(r, 'mean pose')} | {f(r, '2D + mean depth')} | {f(rn)} | {f(ru)} |")
+        print(f"| {name} | {r.poses} | {f(r)} | {f(r, 'mean pose')} | {f(r, '2D + mean depth')} | "
+              f"{f(r, '2D (trunk scale) + mean depth')} | {f(rn)} | {f(ru)} |")
 
 
 if __name__ == "__main__":
