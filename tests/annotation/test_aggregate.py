@@ -100,14 +100,14 @@ def test_encode_and_vote_counts():
     np.testing.assert_array_equal(vote_counts(np.array([0, 0, 1]), np.array([1, 1, 0]), 2, 2), [[0, 2], [1, 0]])
 
 
-def test_ted_scale_is_fast():
-    import time
-
+def test_ted_scale_converges_and_beats_majority():
+    # Speed at this scale is measured in benchmarks/bench_aggregate.py, not asserted here.
     rng = np.random.default_rng(4)
     n, w = 13714, 120
     conf = random_confusions(w, 3, rng)
     truth = rng.choice(3, n, p=[0.48, 0.30, 0.22])
     item, worker, label = simulate_labels(truth, conf, (3, 5), rng)
-    t = time.perf_counter()
-    dawid_skene(item, worker, label, n, w, 3)
-    assert time.perf_counter() - t < 5.0
+    ds = dawid_skene(item, worker, label, n, w, 3)
+    mv = majority_vote(item, worker, label, n, w, 3)
+    assert ds.converged and ds.n_iter < 100
+    assert np.mean(ds.labels == truth) >= np.mean(mv.labels == truth)
