@@ -11,6 +11,8 @@ import numpy as np
 from tgt_dataset.errors import TgtError
 from tgt_dataset.skeletons import CANONICAL
 
+from .cameras import known_fields
+
 J = CANONICAL.index
 PARENTS = np.array(CANONICAL.parents)
 MIRROR = np.arange(CANONICAL.n_joints)
@@ -40,10 +42,7 @@ class Augment:
 
     @classmethod
     def from_dict(cls, d: dict | None) -> "Augment":
-        d = dict(d or {})
-        known = set(cls.__dataclass_fields__)
-        if set(d) - known:
-            raise TgtError(f"unknown augment option(s) {sorted(set(d) - known)}; accepted: {sorted(known)}")
+        d = known_fields(cls, d, "augment option")
         a = cls(**{k: float(v) for k, v in d.items()})
         if not (0 <= a.mirror_prob <= 1 and 0 <= a.arm_prob <= 1 and 0 <= a.free_arm_prob <= 1
                 and 0 <= a.bone_scale < 1 and 0 <= a.trunk_scale < 1 and 0 <= a.body_scale < 1):

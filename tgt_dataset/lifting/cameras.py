@@ -93,6 +93,16 @@ def camera_to_project_axes(cam_points) -> np.ndarray:
     return p
 
 
+def known_fields(cls, d: dict | None, what: str) -> dict:
+    """A config section for dataclass `cls` as a dict, refusing keys it has no field for."""
+    d = dict(d or {})
+    names = {f.name for f in fields(cls)}
+    unknown = set(d) - names
+    if unknown:
+        raise TgtError(f"unknown {what}(s) {sorted(unknown)}; accepted: {sorted(names)}")
+    return d
+
+
 @dataclass(frozen=True)
 class CameraRanges:
     """TED-like camera placement around a speaker facing +z (pelvis at the origin). Each field is a
@@ -108,11 +118,7 @@ class CameraRanges:
 
     @classmethod
     def from_dict(cls, d: dict | None) -> "CameraRanges":
-        d = dict(d or {})
-        names = {f.name for f in fields(cls)}
-        unknown = set(d) - names
-        if unknown:
-            raise TgtError(f"unknown camera range(s) {sorted(unknown)}; accepted: {sorted(names)}")
+        d = known_fields(cls, d, "camera range")
         out = {}
         for k, v in d.items():
             lo, hi = (float(x) for x in v)

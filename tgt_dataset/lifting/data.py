@@ -19,7 +19,7 @@ import numpy as np
 from tgt_dataset.errors import InputError, TgtError
 from tgt_dataset.skeletons import CANONICAL, to_canonical
 
-from .cameras import CameraRanges, camera_to_project_axes, sample_cameras, world_to_camera
+from .cameras import CameraRanges, camera_to_project_axes, known_fields, sample_cameras, world_to_camera
 
 log = logging.getLogger(__name__)
 
@@ -181,10 +181,7 @@ class Noise:
 
     @classmethod
     def from_dict(cls, d: dict | None) -> "Noise":
-        d = dict(d or {})
-        known = set(cls.__dataclass_fields__)
-        if set(d) - known:
-            raise TgtError(f"unknown noise option(s) {sorted(set(d) - known)}; accepted: {sorted(known)}")
+        d = known_fields(cls, d, "noise option")
         n = cls(**{k: float(v) for k, v in d.items()})
         for k in ("drop_prob", "face_drop_prob", "swap_prob", "upper_body_prob"):
             if not 0.0 <= getattr(n, k) <= 1.0:
@@ -323,18 +320,21 @@ def metres_per_unit(uv: np.ndarray, mean_pose: np.ndarray, scale: str = "shoulde
       when the speaker turns (yaw), the trunk (neck to pelvis) when they lean; so of the two length ratios
       (2D length / mean-pose length) the larger is the better px-per-metre estimate. Frames without a 2D
       pelvis (upper-body mode) fall back to the shoulders."""
+    return _metres_per_unit(normalise_2d(uv)[0], mean_pose, scale)
+
+
+def _metres_per_unit(norm: np.ndarray, mean_pose: np.ndarray, scale: str) -> np.ndarray:
+    """`metres_per_unit` from the already normalised 2D (N, 13, 2)."""
     mean_pose = np.asarray(mean_pose, dtype=np.float64)
     unit = np.mean([np.linalg.norm(mean_pose[J(s)] - mean_pose[J("neck")]) for s in ("l_shoulder", "r_shoulder")])
-    per_frame = np.full(len(uv), unit)
     if scale == "shoulders":
-        return per_frame
+        return np.full(len(norm), unit)
     if scale != "longest":
         raise TgtError(f"scale must be 'shoulders' or 'longest', got {scale!r}")
-    norm, _, _ = normalise_2d(uv)
     trunk_2d = np.linalg.norm(norm[:, J("pelvis")], axis=-1)  # the neck is the origin: in shoulder units
     trunk_m = np.linalg.norm(mean_pose[J("pelvis")] - mean_pose[J("neck")])
     # shoulder ratio = 1 / unit, trunk ratio = trunk_2d / trunk_m (2D units per metre): take the larger
-    with np.errstate(invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):  # no 2D pelvis (NaN) or a zero trunk: the shoulders
         per_unit_trunk = trunk_m / trunk_2d
     return np.where(np.isfinite(per_unit_trunk) & (per_unit_trunk < unit), per_unit_trunk, unit)
 
@@ -345,7 +345,7 @@ def backproject_2d(uv: np.ndarray, mean_pose: np.ndarray, scale: str = "shoulder
     root-relative -> (N, 13, 3) root-relative in camera-aligned project axes."""
     norm, _, _ = normalise_2d(uv)
     mean_pose = np.asarray(mean_pose, dtype=np.float64)
-    unit = metres_per_unit(uv, mean_pose, scale)
+    unit = _metres_per_unit(norm, mean_pose, scale)
     xy = np.stack([norm[..., 0], -norm[..., 1]], -1) * unit[:, None, None]  # neck-relative metres, y up
     rel = np.broadcast_to(mean_pose - mean_pose[J("neck")], (len(uv), N_CANON, 3)).copy()
     have = np.isfinite(xy).all(-1)
