@@ -161,59 +161,63 @@ def _train_token_head(model, task, ftrain, y_all, fval, val_targets, weights, s,
     X = torch.from_numpy(np.concatenate(ftrain)[keep]).to(s.device)
     y = torch.from_numpy(y_all[keep].astype(np.int64)).to(s.device)
     head, drop = model.classifier, model.dropout
-    opt = torch.optim.AdamW(head.parameters(), lr=s.lr, weight_decay=s.weight_decay)
-    gen = torch.Generator().manual_seed(s.seed)
-    result, best = TrainResult(), None
-    bar = tqdm(range(1, s.epochs + 1), desc=f"token head ({task})", unit="epoch", disable=not s.progress)
-    for epoch in bar:
-        head.train()
-        drop.train()
-        total, n = 0.0, 0
-        for idx in torch.randperm(len(y), generator=gen).split(TOKEN_HEAD_BATCH):
-            idx = idx.to(s.device)
-            loss = _word_loss(task, head(drop(X[idx].float())), y[idx], weights)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            total, n = total + loss.item() * len(idx), n + len(idx)
-        head.eval()
-        drop.eval()
+
+    def batch_loss(idx):
+        idx = idx.to(s.device)
+        return _word_loss(task, head(drop(X[idx].float())), y[idx], weights), len(idx)
+
+    def val_logits():
         with torch.no_grad():
-            vlog = [head(torch.from_numpy(f).to(s.device).float()).cpu().numpy() for f in fval]
-        best = _record(result, epoch, total / max(n, 1), task, vlog, val_targets, weights, windows, head, best, bar)
-        if _patience_out(result, epoch, s):
-            break
-    if best is not None:
-        head.load_state_dict(best)
-    return result
+            return [head(torch.from_numpy(f).to(s.device).float()).cpu().numpy() for f in fval]
+
+    return _fit_head(head, (head, drop), f"token head ({task})", len(y), TOKEN_HEAD_BATCH, batch_loss, val_logits,
+                     task, val_targets, weights, s, windows)
 
 
 def _train_word_head(head, task, ftrain, train_targets, fval, val_targets, weights, s, windows) -> TrainResult:
     """The BiGRU word head over each text's cached word features."""
+
+    def batch_loss(idx):
+        x, lengths = pad_features([ftrain[i] for i in idx], s.device)
+        y = torch.full(x.shape[:2], IGNORE, dtype=torch.long)
+        for row, i in enumerate(idx):
+            y[row, : len(train_targets[i])] = torch.as_tensor(train_targets[i], dtype=torch.long)
+        y = y.to(s.device)
+        logits = head(x, lengths)
+        loss = _word_loss(task, logits.reshape(-1, logits.shape[-1]), y.reshape(-1), weights)
+        return loss, int((y != IGNORE).sum())
+
+    def val_logits():
+        return head.logits_per_text([f.astype(np.float32) for f in fval]) if fval else []
+
+    return _fit_head(head, (head,), f"word head ({task})", len(ftrain), s.batch_size, batch_loss, val_logits,
+                     task, val_targets, weights, s, windows, clip_norm=5.0)
+
+
+def _fit_head(head, modules, desc, n_items, batch, batch_loss, val_logits, task, val_targets, weights, s, windows,
+              clip_norm: float | None = None) -> TrainResult:
+    """AdamW epochs over shuffled batches of item indices (`batch_loss(idx)` -> (mean loss, items counted)),
+    validation after each epoch, early stopping, and the best epoch's weights restored into `head`."""
     opt = torch.optim.AdamW(head.parameters(), lr=s.lr, weight_decay=s.weight_decay)
     gen = torch.Generator().manual_seed(s.seed)
     result, best = TrainResult(), None
-    bar = tqdm(range(1, s.epochs + 1), desc=f"word head ({task})", unit="epoch", disable=not s.progress)
+    bar = tqdm(range(1, s.epochs + 1), desc=desc, unit="epoch", disable=not s.progress)
     for epoch in bar:
-        head.train()
+        for m in modules:
+            m.train()
         total, n = 0.0, 0
-        for idx in torch.randperm(len(ftrain), generator=gen).split(s.batch_size):
-            x, lengths = pad_features([ftrain[i] for i in idx], s.device)
-            y = torch.full(x.shape[:2], IGNORE, dtype=torch.long)
-            for row, i in enumerate(idx):
-                y[row, : len(train_targets[i])] = torch.as_tensor(train_targets[i], dtype=torch.long)
-            y = y.to(s.device)
-            logits = head(x, lengths)
-            loss = _word_loss(task, logits.reshape(-1, logits.shape[-1]), y.reshape(-1), weights)
+        for idx in torch.randperm(n_items, generator=gen).split(batch):
+            loss, count = batch_loss(idx)
             opt.zero_grad()
             loss.backward()
-            nn.utils.clip_grad_norm_(head.parameters(), 5.0)
+            if clip_norm:
+                nn.utils.clip_grad_norm_(head.parameters(), clip_norm)
             opt.step()
-            m = int((y != IGNORE).sum())
-            total, n = total + loss.item() * m, n + m
-        head.eval()
-        vlog = head.logits_per_text([f.astype(np.float32) for f in fval]) if fval else []
-        best = _record(result, epoch, total / max(n, 1), task, vlog, val_targets, weights, windows, head, best, bar)
+            total, n = total + loss.item() * count, n + count
+        for m in modules:
+            m.eval()
+        best = _record(result, epoch, total / max(n, 1), task, val_logits(), val_targets, weights, windows, head,
+                       best, bar)
         if _patience_out(result, epoch, s):
             break
     if best is not None:
