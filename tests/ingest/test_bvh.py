@@ -1,11 +1,39 @@
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
 from tgt_dataset.errors import InputError
 from tgt_dataset.ingest.bvh import detect_unit, forward_kinematics, parse_bvh, project_axes, read_bvh
 from tgt_dataset.ingest.bvh_source import list_jobs, load_clips
 from tgt_dataset.ingest.common import IngestParams
 from tgt_dataset.skeletons import CANONICAL, get_skeleton
+
+
+def test_reader_inverts_our_writer(tmp_path):
+    """Our BVH writer is checked against a standard reader (tests/export); reading its file back must give the
+    same positions, every axis of rotation included."""
+    from tgt_dataset.export.bvh import bvh_forward_kinematics, positions_to_rotations, rest_offsets, write_bvh
+
+    # a rigid-bone upper body, turning about every axis and moving its forearm
+    t = np.linspace(0, 3, 30)
+    rest = np.zeros((13, 3))
+    for j, off in enumerate([(0, 0, 0), (0, .25, 0), (0, .25, 0), (0, .2, 0), (0, .1, .08), (.18, -.03, 0),
+                             (0, -.28, 0), (0, -.25, 0), (-.18, -.03, 0), (0, -.28, 0), (0, -.25, 0),
+                             (.1, -.05, 0), (-.1, -.05, 0)]):
+        rest[j] = off if CANONICAL.parents[j] < 0 else rest[CANONICAL.parents[j]] + np.asarray(off)
+    spin = Rotation.from_rotvec(np.stack([0.4 * np.sin(t), 1.2 * np.sin(0.7 * t), 0.3 * np.cos(t)], 1))
+    p = np.einsum("tij,kj->tki", spin.as_matrix(), rest)
+    re, rw = CANONICAL.index("r_elbow"), CANONICAL.index("r_wrist")
+    bend = np.einsum("tij,j->ti", Rotation.from_rotvec(np.outer(t, (1.0, 0, 0))).as_matrix(), (0, -.25, 0))
+    p[:, rw] = p[:, re] + np.einsum("tij,tj->ti", spin.as_matrix(), bend)
+    p += np.stack([0.3 * np.sin(t), 0 * t, 0.1 * t], 1)[:, None]  # move the root too
+    write_bvh(tmp_path / "g.bvh", p, fps=25, scale=100.0)
+    off = rest_offsets(p)
+    written = bvh_forward_kinematics(off, p[:, 0], positions_to_rotations(p, off))  # what the file holds
+    b = read_bvh(tmp_path / "g.bvh")
+    back = forward_kinematics(b) / 100.0
+    order = [b.joint_names.index(n) for n in CANONICAL.joint_names]
+    np.testing.assert_allclose(back[:, order], written, atol=2e-3)  # the file keeps 4 decimals of a degree
 
 CHAIN = """HIERARCHY
 ROOT Hips
@@ -52,6 +80,9 @@ def test_rotation_order_is_the_channel_order():
     # X 90 then Z 90 (R = Rx @ Rz): Rx(Rz(0, 5, 0)) = Rx(-5, 0, 0) = (-5, 0, 0)
     xz = _bvh("Xrotation Zrotation Yrotation", ["0 0 0 0 0 0 90 90 0 0 0 0"])
     np.testing.assert_allclose(forward_kinematics(xz)[0, 2], [-5, 10, 0], atol=1e-9)
+    # Y 90 after X 90 (R = Ry @ Rx): Ry takes +z to +x, so Ry(Rx(0, 5, 0)) = Ry(0, 0, 5) = (5, 0, 0)
+    yx = _bvh("Yrotation Xrotation Zrotation", ["0 0 0 0 0 0 90 90 0 0 0 0"])
+    np.testing.assert_allclose(forward_kinematics(yx)[0, 2], [5, 10, 0], atol=1e-9)
     # a rotation of the root carries the whole chain
     root = _bvh("Zrotation Xrotation Yrotation", ["0 0 0 90 0 0 0 0 0 0 0 0"])
     np.testing.assert_allclose(forward_kinematics(root)[0, 1], [-10, 0, 0], atol=1e-9)
@@ -104,3 +135,13 @@ def test_real_bvh(real, name, joints, frames, unit):
     assert 0.25 < np.median(shoulders) < 0.5  # metres
     assert np.median(canon.positions[:, c("head"), 1]) > 0.3  # +y is up
     assert np.allclose(canon.positions[:, c("pelvis")], 0, atol=1e-5)
+    # Anatomy: an elbow only flexes forwards, so the upper arm x forearm normal points to the body's right
+    # for both arms in nearly every frame (a sign error in one rotation axis once bent these arms backwards).
+    rightwards = canon.positions[:, c("r_shoulder")] - canon.positions[:, c("l_shoulder")]
+    for side in "lr":
+        upper = canon.positions[:, c(f"{side}_elbow")] - canon.positions[:, c(f"{side}_shoulder")]
+        fore = canon.positions[:, c(f"{side}_wrist")] - canon.positions[:, c(f"{side}_elbow")]
+        assert ((np.cross(upper, fore) * rightwards).sum(-1) > 0).mean() > 0.8, side
+    # The neck is the detector's: between the shoulders (a CMU rig's `Neck` starts at the chest; `Neck1` is it)
+    mid = 0.5 * (canon.positions[:, c("l_shoulder")] + canon.positions[:, c("r_shoulder")])
+    assert np.median(np.linalg.norm(canon.positions[:, c("neck")] - mid, axis=-1)) < 0.06

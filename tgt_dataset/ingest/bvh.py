@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from tgt_dataset.errors import InputError
-from tgt_dataset.skeletons import Skeleton, bvh_joint_map, register_skeleton, skeleton_names
+from tgt_dataset.skeletons import BVH_NAME_CANDIDATES, Skeleton, bvh_joint_map, register_skeleton, skeleton_names
 
 UNITS = {"m": 1.0, "cmu": 0.0254 / 0.45, "inch": 0.0254, "cm": 0.01, "mm": 0.001}
 BODY_HEIGHT_M = 1.7
@@ -174,7 +174,7 @@ def _axis_rotation(axis: int, deg: np.ndarray) -> np.ndarray:
     r = np.radians(deg)
     c, s = np.cos(r), np.sin(r)
     m = np.zeros((len(deg), 3, 3))
-    a, b = [k for k in range(3) if k != axis]
+    a, b = (axis + 1) % 3, (axis + 2) % 3  # cyclic (y, z), (z, x), (x, y): Ry takes +z towards +x
     m[:, axis, axis] = 1.0
     m[:, a, a], m[:, a, b], m[:, b, a], m[:, b, b] = c, -s, s, c
     return m
@@ -222,9 +222,41 @@ def detect_unit(bvh: BvhMotion) -> str:
     return min(UNITS, key=lambda u: abs(math.log(e * UNITS[u] / BODY_HEIGHT_M)))
 
 
+def _nearest_candidate(rest: np.ndarray, names: list[str], canon: str, target: np.ndarray) -> str | None:
+    """Among the file's joints whose names could be `canon`, the one nearest `target` in the rest pose."""
+    lower = {n.lower(): i for i, n in enumerate(names)}
+    found = [lower[c] for c in BVH_NAME_CANDIDATES[canon] if c in lower]
+    if not found:
+        return None
+    return names[min(found, key=lambda i: float(np.linalg.norm(rest[i] - target)))]
+
+
+def place_trunk_joints(mapping: dict, bvh: BvhMotion) -> dict:
+    """Choose the neck and spine among name matches by where they sit. Names alone mislead: a CMU rig's `Neck`
+    starts at the chest, where the collar bones branch, and its base of the neck is `Neck1`. The canonical neck
+    is the detector's (OpenPose's Neck lies between the shoulders), so it is the candidate nearest the shoulder
+    midpoint; the spine is the candidate nearest the middle of pelvis and neck (OpenPose's spine by definition)."""
+    out = dict(mapping)
+    names = list(bvh.joint_names)
+    if not all(k in out for k in ("pelvis", "l_shoulder", "r_shoulder")):
+        return out
+    rest = forward_kinematics(bvh, rest=True)[0]
+    at = {k: rest[[names.index(s) for s in v]].mean(axis=0) for k, v in out.items()}
+    neck = _nearest_candidate(rest, names, "neck", 0.5 * (at["l_shoulder"] + at["r_shoulder"]))
+    if neck is not None:
+        out["neck"] = (neck,)
+        at["neck"] = rest[names.index(neck)]
+    if "neck" in out:
+        spine = _nearest_candidate(rest, names, "spine", 0.5 * (at["pelvis"] + at["neck"]))
+        if spine is not None:
+            out["spine"] = (spine,)
+    return out
+
+
 def bvh_skeleton(bvh: BvhMotion, name: str) -> Skeleton:
-    """A skeleton built from the hierarchy and registered under `name`, mapped to canonical by joint name."""
-    mapping = bvh_joint_map(list(bvh.joint_names))
+    """A skeleton built from the hierarchy and registered under `name`, mapped to canonical by joint name
+    (neck and spine by name and place, `place_trunk_joints`)."""
+    mapping = place_trunk_joints(bvh_joint_map(list(bvh.joint_names)), bvh)
     if "spine" not in mapping and "pelvis" in mapping and "neck" in mapping:
         mapping["spine"] = mapping["pelvis"] + mapping["neck"]  # rigs without a named spine joint
     if "neck" not in mapping and "l_shoulder" in mapping and "r_shoulder" in mapping:
