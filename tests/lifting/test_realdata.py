@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from tgt_dataset.errors import InputError
 from tgt_dataset.lifting.evaluate import evaluate_lifter, read_eval_motion
 from tgt_dataset.skeletons import CANONICAL
 
@@ -19,6 +20,13 @@ def test_kinect_captures_become_forward_facing_clips(realdata, name):
     assert (p[:, J("head"), 1] > 0.5).all()  # upright, y up
     assert (p[:, J("l_shoulder"), 0] > p[:, J("r_shoulder"), 0]).all()  # faces +z: its left is +x
     assert not clip.measured[:, J("nose")].any()  # Kinect has no nose
+
+
+def test_a_plain_folder_of_captures_is_read_file_by_file(realdata, tmp_path):
+    clips = read_eval_motion(realdata / "kinect_laban" / "captures")
+    assert [c.name for c in clips] == list(CAPTURES)
+    with pytest.raises(InputError, match="neither a corpus artifact"):
+        read_eval_motion(tmp_path)
 
 
 def test_eval_on_real_kinect_runs(realdata, tiny_lifter):
@@ -46,8 +54,12 @@ def test_synthetic_only_lifter_beats_both_references_on_real_kinect(realdata, tm
     train, val = split_clips(read_motion_corpus(tmp_path / "synth" / "corpus"), 0.2, 0)
     lifter, _ = train_lifter(train, val, TrainParams(hidden=512, steps_per_epoch=300, max_epochs=10, patience=3),
                              progress=False)
-    clips = [read_eval_motion(realdata / "kinect_laban" / "captures" / f"{n}.csv")[0] for n in CAPTURES]
-    res = evaluate_lifter(lifter, clips)
-    for ref in ("mean pose", "2D + mean depth"):
-        assert res.mpjpe_mm["lifter"] < res.mpjpe_mm[ref]
-        assert res.p_mpjpe_mm["lifter"] < res.p_mpjpe_mm[ref]
+    kinect = read_eval_motion(realdata / "kinect_laban" / "captures")  # a plain folder of captures
+    bvh = [c for n in ("pymo_AV_8Walk_Meredith_HVHA_Rep1", "dme_blender_example")
+           for c in read_eval_motion(realdata / "mocap" / f"{n}.bvh")]
+    for clips in (kinect, bvh):
+        res = evaluate_lifter(lifter, clips)
+        print({m: (round(res.mpjpe_mm[m], 1), round(res.p_mpjpe_mm[m], 1)) for m in res.mpjpe_mm})
+        for ref in ("mean pose", "2D + mean depth"):
+            assert res.mpjpe_mm["lifter"] < res.mpjpe_mm[ref]
+            assert res.p_mpjpe_mm["lifter"] < res.p_mpjpe_mm[ref]

@@ -26,6 +26,7 @@ from .metrics import mpjpe, p_mpjpe
 from .model import Lifter
 
 log = logging.getLogger(__name__)
+MOTION_SUFFIXES = (".bvh", ".csv", ".npz")
 METHODS = ("lifter", "mean pose", "2D + mean depth", "2D (trunk scale) + mean depth")
 
 
@@ -46,11 +47,17 @@ def read_kinect_motion(path) -> MotionClip:
 
 
 def read_eval_motion(path, stream: str = "3d") -> list[MotionClip]:
-    """A corpus artifact (its 3D stream) or one 3D file, chosen by suffix: .bvh, .csv (Kinect v2), .npz
-    (Human3.6M format)."""
+    """A corpus artifact (its 3D stream), one 3D file chosen by suffix (.bvh, .csv for Kinect v2, .npz for
+    Human3.6M format), or a plain folder of such files (every one under it, in name order)."""
     p = Path(path)
-    if p.is_dir():
+    if p.is_dir() and (p / "_stage.json").is_file():
         return read_motion_corpus(p, stream, group_by="segment")
+    if p.is_dir():
+        files = sorted(f for f in p.rglob("*") if f.is_file() and f.suffix.lower() in MOTION_SUFFIXES)
+        if not files:
+            raise InputError(p, "neither a corpus artifact (no _stage.json) nor a folder with .bvh, .csv (Kinect "
+                                "v2) or .npz (Human3.6M) files")
+        return [c for f in files for c in read_eval_motion(f, stream)]
     if not p.is_file():
         raise InputError(p, "no such file or corpus folder")
     suffix = p.suffix.lower()
