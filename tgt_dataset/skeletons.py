@@ -10,6 +10,7 @@ Every skeleton maps onto the canonical upper body; a canonical joint is the mean
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -177,8 +178,6 @@ def parse_joint_name(name: str) -> tuple[str, str]:
     """(side, part) of a rig joint name: side 'l', 'r' or '' and the rest lower-cased without separators or
     rig prefixes. 'Bip01 L UpperArm' -> ('l', 'upperarm'); 'b_r_forearm' -> ('r', 'forearm');
     'LeftArm' -> ('l', 'arm'); 'upperarm_l' -> ('l', 'upperarm'); 'Neck1' -> ('', 'neck1')."""
-    import re
-
     words = [w for w in re.split(r"[^a-z0-9]+", name.split(":")[-1].lower()) if w]
     while len(words) > 1 and words[0] in _PREFIXES:
         words = words[1:]
@@ -196,6 +195,16 @@ def parse_joint_name(name: str) -> tuple[str, str]:
     if not side and len(rest) > 1 and rest[0] in "lr" and rest[1:] in {p for ps in _SIDED_PARTS.values() for p in ps}:
         side, rest = rest[0], rest[1:]
     return side, rest
+
+
+# Stems of the joints that may be a rig's neck or spine (a rig often has several: Neck, Neck1; Spine..Spine3).
+_TRUNK_STEMS = {"neck": ("neck", "upperneck"), "spine": ("spine", "chest", "upperchest", "lowerback", "torso")}
+
+
+def could_be_trunk_joint(name: str, canon: str) -> bool:
+    """Whether rig joint `name` could be the canonical `canon` ("neck" or "spine") by its name alone."""
+    side, part = parse_joint_name(name)
+    return name.lower() in BVH_NAME_CANDIDATES[canon] or (not side and part.startswith(_TRUNK_STEMS[canon]))
 
 
 def _fallback_match(canon: str, parsed: dict[str, tuple[str, str]]) -> str | None:

@@ -24,8 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from tgt_dataset.errors import InputError
-from tgt_dataset.skeletons import (BVH_NAME_CANDIDATES, Skeleton, bvh_joint_map, parse_joint_name, register_skeleton,
-                                   skeleton_names)
+from tgt_dataset.skeletons import Skeleton, bvh_joint_map, could_be_trunk_joint, register_skeleton, skeleton_names
 
 UNITS = {"m": 1.0, "cmu": 0.0254 / 0.45, "inch": 0.0254, "cm": 0.01, "mm": 0.001}
 BODY_HEIGHT_M = 1.7
@@ -223,16 +222,9 @@ def detect_unit(bvh: BvhMotion) -> str:
     return min(UNITS, key=lambda u: abs(math.log(e * UNITS[u] / BODY_HEIGHT_M)))
 
 
-_TRUNK_STEMS = {"neck": ("neck", "upperneck"), "spine": ("spine", "chest", "upperchest", "lowerback", "torso")}
-
-
 def _nearest_candidate(rest: np.ndarray, names: list[str], canon: str, target: np.ndarray) -> str | None:
     """Among the file's joints whose names could be `canon`, the one nearest `target` in the rest pose."""
-    def could_be(name: str) -> bool:
-        side, part = parse_joint_name(name)
-        return name.lower() in BVH_NAME_CANDIDATES[canon] or (not side and part.startswith(_TRUNK_STEMS[canon]))
-
-    found = [i for i, n in enumerate(names) if could_be(n)]
+    found = [i for i, n in enumerate(names) if could_be_trunk_joint(n, canon)]
     if not found:
         return None
     return names[min(found, key=lambda i: float(np.linalg.norm(rest[i] - target)))]
