@@ -107,3 +107,32 @@ def test_real_upper_body_crop_has_no_legs(real):
     legs = [B25.index(n) for n in ("RKnee", "LKnee", "RAnkle", "LAnkle")]
     assert np.isnan(v.body[:, legs]).all()  # out of frame: 0, 0, 0 in every file
     assert not np.isnan(v.body[:, B25.index("Neck")]).any()
+
+
+def test_ids_keep_unicode_letters():
+    from tgt_dataset.ingest.words import safe_id
+
+    assert safe_id("講演") == "講演"
+    assert safe_id("Café talk 2") == "Café_talk_2"
+    assert safe_id("हिन्दी_वार्ता") == "हिन्दी_वार्ता"  # combining vowel signs are part of the word
+    assert safe_id("Cafe\u0301") == safe_id("Café") == "Café"  # NFD (macOS file names) and NFC agree
+    assert safe_id("a/b\\c:d\x00e\u200bf\n") == "a_b_c_d_e_f"  # no separators, controls or invisible marks
+    assert safe_id("talk_01.json") == "talk_01.json" and safe_id("///") == "x"
+    long = safe_id("講" * 200)
+    assert len(long.encode()) <= 200 and long != safe_id("講" * 199 + "演")  # bounded, still distinct
+
+
+def test_unicode_video_folder_keeps_its_name(tmp_path):
+    from tgt_dataset.corpus import read_corpus
+    from tgt_dataset.ingest.common import IngestParams
+    from tgt_dataset.ingest.stage import ingest
+
+    rng = np.random.default_rng(5)
+    root = tmp_path / "openpose"
+    write_frames(root / "講演", [[body25_person(rng)]] * 3)
+    write_frames(root / "トーク", [[body25_person(rng)]] * 3)
+    out = tmp_path / "corpus"
+    ingest("openpose", root, out, IngestParams("openpose"), workers=1)
+    c = read_corpus(out)
+    assert sorted(c.segments_df["video"]) == sorted(["講演", "トーク"])
+    assert sorted(p.name for p in (out / "poses").iterdir()) == sorted(["講演.npz", "トーク.npz"])

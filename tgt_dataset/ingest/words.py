@@ -7,8 +7,9 @@ Formats: Gentle JSON, Praat TextGrid (textgrid.py), Google speech-to-text JSON, 
 
 from __future__ import annotations
 
+import hashlib
 import json
-import re
+import unicodedata
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -249,9 +250,29 @@ def split_at_pauses(words: list[WordTiming], pause: float) -> list[list[WordTimi
     return groups
 
 
-_SAFE = re.compile(r"[^A-Za-z0-9._-]+")
+_ID_MAX_BYTES = 200  # file systems allow 255 bytes a name; room for ".npz", "_003" and the like
+
+
+def _id_char(ch: str) -> bool:
+    """Letters, digits and combining marks of any script, and . - _ (never a separator, control or symbol)."""
+    return ch in "._-" or unicodedata.category(ch)[0] in "LNM"
 
 
 def safe_id(text: str) -> str:
-    """A name usable as a segment id and a file name."""
-    return _SAFE.sub("_", str(text)).strip("_") or "x"
+    """A name usable as a segment id and a file name: Unicode letters, digits and combining marks are kept
+    (NFC, so a macOS NFD file name gives the same id), as are `.`, `-` and `_`; each run of anything else
+    (spaces, slashes, colons, control and invisible format characters, symbols) becomes one `_`. Ids are at
+    most 200 UTF-8 bytes: a longer name is cut and ends in 8 hex digits of a hash of the whole name."""
+    s = unicodedata.normalize("NFC", str(text))
+    out: list[str] = []
+    for ch in s:
+        if _id_char(ch):
+            out.append(ch)
+        elif not out or out[-1] != "\0":
+            out.append("\0")  # placeholder for a run of unsafe characters
+    s = "".join(out).replace("\0", "_").strip("_")
+    b = s.encode("utf-8")
+    if len(b) > _ID_MAX_BYTES:
+        digest = hashlib.sha1(b).hexdigest()[:8]
+        s = b[:_ID_MAX_BYTES - 9].decode("utf-8", errors="ignore").rstrip("_") + "_" + digest
+    return s or "x"
