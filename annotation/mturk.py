@@ -8,11 +8,11 @@ statuses Submitted / Approved / Rejected. Every data row becomes one assignment;
 
 from __future__ import annotations
 
+import codecs
 import csv
 import io
 import logging
 import re
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 
 from tgt_dataset.errors import InputError, TgtError
+from tgt_dataset.input_guard import excerpt, short, sniff_text
 
 log = logging.getLogger(__name__)
 
@@ -47,6 +48,7 @@ class Batch:
     lines: list[int]  # 1-based line number in the file where each row starts
     short_rows: int = 0  # rows shorter than the header (padded with "")
     index_column: bool = False  # a leading pandas index column was found and dropped
+    truncated: int | None = None  # line of a last row that looks cut mid-write (kept as read; logged)
 
     @property
     def input_columns(self) -> list[str]:
@@ -57,34 +59,82 @@ class Batch:
         return [c for c in self.table.columns if c.startswith("Answer.")]
 
 
+FIELD_LIMIT = 64 * 2**20  # one cell; the longest real answers (crowd-form JSON) are a few hundred kB
+HEADER_LIMIT = 2**20  # the header line (a crowd form with hundreds of Answer.* columns is ~30 kB)
+
+
+def _encoding(path: Path) -> str:
+    """The first of UTF-8 (BOM optional), cp1252 that decodes the whole file (streamed), else Latin-1."""
+    for enc in ("utf-8-sig", "cp1252"):
+        dec = codecs.getincrementaldecoder(enc)()
+        try:
+            with open(path, "rb") as f:
+                while chunk := f.read(2**20):
+                    dec.decode(chunk)
+            dec.decode(b"", final=True)
+            return enc
+        except UnicodeDecodeError:
+            continue
+    return "latin-1"
+
+
 def read_batch(path) -> Batch:
-    """Read a batch results CSV into strings, repairing the known quirks and refusing anything else."""
+    """Read a batch results CSV into strings, repairing the known quirks and refusing anything else.
+
+    Streamed (memory follows the rows, not the file), after the checks of input_guard: a size cap, no binary
+    data in the first KB, an MTurk header (WorkerId, AssignmentId) on the first line. A last row cut short
+    (an interrupted download: an unterminated quote, or fewer cells than every other row) is kept and
+    logged as a warning naming the file and line; `Batch.truncated` holds that line."""
     path = Path(path)
     if not path.is_file():
         raise InputError(path, "results file is missing")
-    raw = path.read_bytes()
-    for enc in ("utf-8-sig", "cp1252", "latin-1"):
-        try:
-            text = raw.decode(enc)
-            break
-        except UnicodeDecodeError:
-            continue
-    csv.field_size_limit(min(sys.maxsize, 2**31 - 1))
-    reader = csv.reader(io.StringIO(text, newline=""), delimiter=_delimiter(text), strict=False)
+    sniff_text(path, "mturk_csv", what="an MTurk batch results CSV")
+    enc = _encoding(path)
+    with open(path, encoding=enc, newline="") as f:
+        first = f.readline(HEADER_LIMIT)
+    if len(first) >= HEADER_LIMIT and not first.endswith(("\n", "\r")):
+        raise InputError(path, f"the first line is longer than {HEADER_LIMIT} characters; expected the header "
+                               "of an MTurk batch results CSV", record="line 1")
+    first = first.lstrip("\ufeff")
+    if not all(re.search(rf"(^|[,;\t\"\s]){k}([,;\t\"\s]|$)", first) for k in ("WorkerId", "AssignmentId")):
+        raise InputError(path, "not an MTurk batch results file: the first line should be its header, with "
+                               f"WorkerId and AssignmentId columns; it is {excerpt(first.rstrip(chr(13) + chr(10)))}",
+                         record="line 1")
+    delimiter = _delimiter(first)
+    old_limit = csv.field_size_limit(FIELD_LIMIT)
     rows, lines = [], []
+    raw: list[list[str]] = [[]]  # raw text lines of the record being read (only the last one is kept)
+
+    def feed(f):
+        for line in f:
+            raw[0].append(line)
+            yield line
+
     try:
-        header = next(reader)
-        prev = reader.line_num
-        for row in reader:
-            start, prev = prev + 1, reader.line_num
-            if not row or all(c == "" for c in row):
-                continue
-            rows.append(row)
-            lines.append(start)
-    except StopIteration:
-        raise InputError(path, "empty file; expected an MTurk batch results CSV with a header row")
+        with open(path, encoding=enc, newline="") as f:
+            reader = csv.reader(feed(f), delimiter=delimiter, strict=False)
+            header = next(reader, None)
+            if header is None:
+                raise InputError(path, "empty file; expected an MTurk batch results CSV with a header row")
+            prev = reader.line_num
+            raw[0] = []
+            last_raw: list[str] = []
+            for row in reader:
+                start, prev = prev + 1, reader.line_num
+                this, raw[0] = raw[0], []
+                if not row or all(c == "" for c in row):
+                    continue
+                rows.append(row)
+                lines.append(start)
+                last_raw = this
     except csv.Error as e:
-        raise InputError(path, f"not a readable CSV ({e})", record=f"line {reader.line_num}")
+        raise InputError(path, f"not a readable CSV ({short(e)})", record=f"line {reader.line_num}") from None
+    finally:
+        csv.field_size_limit(old_limit)
+    truncated = _cut_last_row(rows, last_raw, delimiter, len(header))
+    if truncated:
+        log.warning("%s: the file looks cut in the middle of its last row (line %d: %s); the row is kept as read",
+                    path, lines[-1], truncated)
     header = [h.strip() for h in header]
     index_column = _is_index_column(header, rows)
     if index_column:
@@ -101,21 +151,39 @@ def read_batch(path) -> Batch:
             extra = r[width:]
             if any(c.strip() for c in extra):
                 raise InputError(path, f"row has {len(r)} cells but the header has {width}; the extra cells "
-                                 f"{extra[:3]} have no column", record=f"line {lines[k]}")
+                                 f"{', '.join(excerpt(c, 30) for c in extra[:3])} have no column",
+                                 record=f"line {lines[k]}")
             del r[width:]
     table = pd.DataFrame(rows, columns=header, dtype=object) if rows else pd.DataFrame(columns=header, dtype=object)
     missing = [c for c in ("WorkerId", "AssignmentId") if c not in table.columns]
     if missing:
         raise InputError(path, f"not an MTurk batch results file: no column {missing[0]!r}; "
-                         f"columns start {header[:6]}")
+                         f"columns start {', '.join(excerpt(h, 30) for h in header[:6])}")
     if short:
         log.info("%s: %d of %d rows are shorter than the header (padded)", path, short, len(rows))
-    return Batch(path=path, table=table, lines=lines, short_rows=short, index_column=index_column)
+    return Batch(path=path, table=table, lines=lines, short_rows=short, index_column=index_column,
+                 truncated=lines[-1] if truncated else None)
 
 
-def _delimiter(text: str) -> str:
+def _cut_last_row(rows: list[list[str]], raw: list[str], delimiter: str, width: int) -> str:
+    """Why the last row looks cut mid-write ("" when it does not): a quote left open at the end of the file,
+    or fewer cells than every other row (short rows are normal in MTurk downloads; shorter than all is not)."""
+    if not rows or not raw:
+        return ""
+    try:
+        list(csv.reader(io.StringIO("".join(raw), newline=""), delimiter=delimiter, strict=True))
+    except csv.Error:
+        return "a quoted cell is not closed"
+    ends_cleanly = raw[-1].endswith(("\n", "\r"))
+    if len(rows) > 1 and len(rows[-1]) < min(len(r) for r in rows[:-1]):
+        return f"{len(rows[-1])} cells where every other row has at least {min(len(r) for r in rows[:-1])}"
+    if len(rows) == 1 and not ends_cleanly and len(rows[0]) < width - 2:  # MTurk leaves off Approve, Reject
+        return f"{len(rows[0])} of the header's {width} cells and no line end"
+    return ""
+
+
+def _delimiter(first: str) -> str:
     """Comma, unless the header line is clearly split by tabs or semicolons (spreadsheet re-saves)."""
-    first = text.split("\n", 1)[0]
     counts = {d: first.count(d) for d in (",", "\t", ";")}
     return max(counts, key=counts.get) if counts[","] == 0 and max(counts.values()) > 0 else ","
 
@@ -282,14 +350,14 @@ def categorical_answers(batch: Batch, answer: str) -> tuple[pd.Series, dict[str,
     options = [c for c in batch.table.columns if c.startswith(base + ".") and "." not in c[len(base) + 1:]]
     if not options:
         groups = sorted({c.rsplit(".", 1)[0] for c in batch.answer_columns})
-        raise TgtError(f"{batch.path}: no answer column or option group {answer!r}; answer columns/groups "
-                       f"include {', '.join(groups[:8])}{' ...' if len(groups) > 8 else ''}")
+        raise TgtError(f"{batch.path}: no answer column or option group {excerpt(answer)}; answer columns/groups "
+                       f"include {', '.join(excerpt(g, 40) for g in groups[:8])}{' ...' if len(groups) > 8 else ''}")
     values = batch.table[options].map(parse_bool)
     bad = values.isna().to_numpy()
     if bad.any():
         i, j = np.argwhere(bad)[0]
-        raise InputError(batch.path, f"column {options[j]!r}: expected a boolean, got "
-                         f"{batch.table[options[j]].iloc[i]!r}", record=f"line {batch.lines[i]}")
+        raise InputError(batch.path, f"column {excerpt(options[j], 40)}: expected a boolean, got "
+                         f"{excerpt(batch.table[options[j]].iloc[i])}", record=f"line {batch.lines[i]}")
     chosen = values.to_numpy(dtype=bool)
     names = np.array([c[len(base) + 1:] for c in options], dtype=object)
     n_true = chosen.sum(axis=1)

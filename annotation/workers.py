@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from tgt_dataset.errors import TgtError
+from tgt_dataset.input_guard import md_escape
 
 
 @dataclass(frozen=True)
@@ -110,7 +111,8 @@ def filter_assignments(a: pd.DataFrame, p: FilterParams) -> tuple[pd.DataFrame, 
 def filter_report(a: pd.DataFrame, workers: pd.DataFrame, p: FilterParams, source: str, notes: list[str]) -> str:
     """A markdown report: totals, each rule and how many it caught, filtered workers with reasons,
     individually filtered assignments of otherwise kept workers."""
-    lines = [f"# Import report: {source}", "",
+    e = md_escape  # every value that comes from the file is escaped (no HTML, no broken tables)
+    lines = [f"# Import report: {e(source, None)}", "",
              f"- assignments: {len(a)} ({int(a['filtered'].sum())} filtered, {int((~a['filtered']).sum())} kept)",
              f"- workers: {len(workers)} ({int(workers['filtered'].sum())} filtered as workers)",
              f"- HITs: {a['hit'].nunique()}", ""]
@@ -129,7 +131,7 @@ def filter_report(a: pd.DataFrame, workers: pd.DataFrame, p: FilterParams, sourc
     if counts:
         lines += ["## Assignments caught per rule (an assignment can be caught by several)", "",
                   "| rule | assignments |", "|---|---|"]
-        lines += [f"| {k} | {v} |" for k, v in sorted(counts.items(), key=lambda kv: -kv[1])]
+        lines += [f"| {e(k)} | {v} |" for k, v in sorted(counts.items(), key=lambda kv: -kv[1])]
         lines.append("")
     fw = workers[workers["filtered"]]
     lines += [f"## Filtered workers ({len(fw)})", ""]
@@ -138,16 +140,17 @@ def filter_report(a: pd.DataFrame, workers: pd.DataFrame, p: FilterParams, sourc
         for r in fw.itertuples(index=False):
             rate = f"{r.approval_rate:.0%}" if np.isfinite(r.approval_rate) else ""
             appr = f"{int(r.approved)}" if np.isfinite(r.approved) else ""
-            lines.append(f"| {r.worker} | {r.assignments} | {appr} | {rate} | "
-                         f"{r.attention_passed}/{r.attention_checks} | {r.reason} |")
+            lines.append(f"| {e(r.worker)} | {r.assignments} | {appr} | {rate} | "
+                         f"{r.attention_passed}/{r.attention_checks} | {e(r.reason, None)} |")
         lines.append("")
     kept = set(workers.loc[~workers["filtered"], "worker"])
     single = a[a["filtered"] & a["worker"].isin(kept)]
     lines += [f"## Assignments filtered individually ({len(single)})", ""]
     if len(single):
         lines += ["| assignment | worker | clip | reason |", "|---|---|---|---|"]
-        lines += [f"| {r.assignment} | {r.worker} | {r.clip} | {r.filter_reason} |" for r in single.itertuples(index=False)]
+        lines += [f"| {e(r.assignment)} | {e(r.worker)} | {e(r.clip)} | {e(r.filter_reason, None)} |"
+                  for r in single.itertuples(index=False)]
         lines.append("")
     if notes:
-        lines += ["## Notes", ""] + [f"- {n}" for n in notes] + [""]
+        lines += ["## Notes", ""] + [f"- {e(n, None)}" for n in notes] + [""]
     return "\n".join(lines)

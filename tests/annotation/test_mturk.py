@@ -138,3 +138,103 @@ def test_tab_separated_resave(tmp_path):
     p.write_text(HEAD.replace(",", "\t") + "H1\tA1\tW1\tApproved\t\t\t30\t99% (99/100)\tx\ty\t\t\n")
     a = assignments(read_batch(p))
     assert a["worker"].tolist() == ["W1"] and a["approved"].iloc[0] == 99
+
+
+# -- hostile input (issue 14: bounded resources, cut files, escaped reports) --------------------------------
+def test_nul_file_is_refused_from_its_first_kb_with_a_short_message(tmp_path):
+    import tracemalloc
+
+    p = tmp_path / "nul.csv"
+    with open(p, "wb") as f:
+        f.truncate(50 * 2**20)  # 50 MB of NUL bytes (sparse: no disk used)
+    tracemalloc.start()
+    try:
+        with pytest.raises(InputError) as e:
+            read_batch(p)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    msg = str(e.value)
+    assert str(p) in msg and "binary" in msg and len(msg) < 200 + len(str(p))
+    assert "\x00" not in msg and "\n" not in msg
+    assert peak < 5 * 2**20  # the file is not read: 50 MB would be
+
+
+def test_header_must_be_the_first_line(tmp_path):
+    p = tmp_path / "b.csv"
+    p.write_text("exported from the requester site\n" + HEAD + "H1,A1,W1,Submitted,,,,,x,y,,\n")
+    with pytest.raises(InputError, match="first line") as e:
+        read_batch(p)
+    assert "exported from" in str(e.value)
+    p.write_text("x" * 5000 + "\n")  # a long first line is quoted in part only
+    with pytest.raises(InputError) as e:
+        read_batch(p)
+    assert len(str(e.value)) < 300 + len(str(p))
+
+
+def test_huge_cells_are_quoted_in_part_only(tmp_path):
+    p = tmp_path / "b.csv"
+    p.write_text(HEAD + "H,A,W,Submitted,,,,,x,y,,," + "E" * 100_000 + "\n")
+    with pytest.raises(InputError, match="extra cells") as e:
+        read_batch(p)
+    assert len(str(e.value)) < 400 + len(str(p))
+
+
+def test_a_file_cut_inside_a_quoted_cell_is_reported(tmp_path, caplog):
+    p = tmp_path / "b.csv"
+    p.write_text(HEAD + 'H1,A1,W1,Submitted,,,30,,x,"[{""start"": 1}]",,\n'
+                        'H1,A2,W2,Submitted,,,30,,x,"[{""start"": 1, ""en')
+    with caplog.at_level("WARNING"):
+        b = read_batch(p)
+    assert len(b.table) == 2  # nothing dropped
+    assert b.truncated == 3  # the line the cut row starts on
+    warn = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
+    assert any(str(p) in w and "line 3" in w and "cut" in w for w in warn)
+
+
+def test_a_last_row_shorter_than_every_other_is_reported(tmp_path, caplog):
+    p = tmp_path / "b.csv"
+    p.write_text(HEAD + "H1,A1,W1,Submitted,,,30,,x,y\nH1,A2,W2,Submitted,,,30,,x,y\nH1,A3,W3,Subm")
+    with caplog.at_level("WARNING"):
+        b = read_batch(p)
+    assert b.truncated == 4 and len(b.table) == 3
+    assert any("line 4" in r.getMessage() and "cut" in r.getMessage() for r in caplog.records)
+
+
+def test_short_rows_of_a_whole_file_are_not_a_cut(tmp_path, caplog):
+    p = tmp_path / "b.csv"
+    p.write_text(HEAD + "H1,A1,W1,Submitted,,,30,,x,y\nH1,A2,W2,Submitted,,,30,,x,y\n")
+    with caplog.at_level("WARNING"):
+        b = read_batch(p)
+    assert b.truncated is None and not [r for r in caplog.records if r.levelname == "WARNING"]
+
+
+def test_import_report_escapes_worker_ids(tmp_path):
+    from annotation.judgements import import_results
+    from annotation.workers import FilterParams
+
+    p = tmp_path / "b.csv"
+    evil = "<script>alert(1)</script>|x"
+    p.write_text("HITId,AssignmentId,WorkerId,AssignmentStatus,WorkTimeInSeconds,LifetimeApprovalRate,"
+                 "Input.clip_id,Answer.annotation\n"
+                 f'H1,A1,"{evil}",Rejected,30,10% (1/10),c1,"[]"\n'
+                 f'H1,A2,W2,Submitted,30,100% (200/200),c1,"[]"\n')
+    _, _, report, _ = import_results(p, None, FilterParams())
+    assert "<script>" not in report and "&lt;script&gt;" in report
+    row = next(ln for ln in report.splitlines() if "alert" in ln)
+    assert row.count("|") - row.count("\\|") == 7  # the cell's `|` does not add a column
+
+
+def test_docs_give_the_import_attention_default_of_the_config():
+    import re
+    from pathlib import Path
+
+    import yaml
+
+    root = Path(__file__).resolve().parents[2]
+    cfg = yaml.safe_load((root / "configs" / "annotate_import.yaml").read_text())["filters"]
+    doc = (root / "docs" / "annotation.md").read_text()
+    row = next(ln for ln in doc.splitlines() if "attention_min_agreement" in ln and ln.startswith("|"))
+    default = row.split("|")[2]
+    assert re.search(rf"\b{cfg['attention_min_agreement']}\b", default), row
+    assert cfg["attention_rule"] in row
