@@ -50,3 +50,36 @@ def test_truncated_last_row_dropped(tmp_path):
     assert read_kinect_csv(p).n_frames == 2
     with pytest.raises(InputError, match="record row 3"):
         read_kinect_csv(p, drop_truncated_last=False)
+
+
+def test_semicolon_layout_names_the_layout_and_the_delimiter(tmp_path):
+    """The other common export: a header line of tab-separated joint names, `;` between values."""
+    names = ["Timestamp"] + [f"Joint{j}_{c}" for j in range(25) for c in ("X", "Y", "Z", "State")]
+    p = tmp_path / "export.csv"
+    p.write_text("\t".join(names) + "\n" + "\n".join(row(t).replace(",", ";") for t in (0, 33, 66)) + "\n")
+    with pytest.raises(InputError) as e:
+        read_kinect_csv(p)
+    msg = str(e.value)
+    assert msg.startswith(f"{p}: record row 1: ") and "\n" not in msg and len(msg) < 400
+    assert "header" in msg and "tab-separated" in msg and "';' between values" in msg
+    assert "expected LabanEditor's layout" in msg and "','" in msg
+    p.write_text("\n".join(row(t).replace(",", ";") for t in (0, 33, 66)) + "\n")  # the same without a header
+    with pytest.raises(InputError, match=r"record row 1: found ';' between values; expected LabanEditor's layout"):
+        read_kinect_csv(p)
+    p.write_text("\n".join(row(t).replace(",", "\t") for t in (0, 33, 66)) + "\n")
+    with pytest.raises(InputError, match=r"record row 1: found tabs between values; expected LabanEditor's layout"):
+        read_kinect_csv(p)
+
+
+def test_a_header_line_is_named(tmp_path):
+    p = tmp_path / "named.csv"
+    p.write_text("timestamp," + ",".join(f"j{j}" for j in range(100)) + "\n" + row(0) + "\n")
+    with pytest.raises(InputError, match=r"record row 1: found a header line \('timestamp,j0,j1,.*', ','-separated names\)"):
+        read_kinect_csv(p)
+
+
+def test_timestamps_must_increase(tmp_path):
+    p = tmp_path / "back.csv"
+    p.write_text("\n".join([row(0), "", row(33), row(33)]) + "\n")
+    with pytest.raises(InputError, match=r"record row 4: timestamps must increase \(row 4 is not after row 3\)"):
+        read_kinect_csv(p)

@@ -41,6 +41,50 @@ def _fields(line: str) -> list[str]:
     return parts
 
 
+LAYOUT = ("LabanEditor's layout: no header, each row a timestamp and 25 x (x, y, z, state) separated by ','")
+_DELIMITERS = {",": "','", ";": "';'", "\t": "tabs"}
+
+
+def _excerpt(line: str, n: int = 40) -> str:
+    """A short, printable quote of a line (tabs shown as \\t)."""
+    s = line.strip().replace("\t", "\\t")
+    return s[:n] + ("..." if len(s) > n else "")
+
+
+def _delimiter(line: str) -> str:
+    """The separator a line uses most: ',', ';' or a tab."""
+    return max(_DELIMITERS, key=lambda d: (line.count(d), d == ","))
+
+
+def _is_number(field: str) -> bool:
+    try:
+        float(field)
+    except ValueError:
+        return False
+    return True
+
+
+def _layout_problem(lines: list[tuple[int, str]]) -> str | None:
+    """What is wrong with the layout as a whole (a header line, another delimiter), judged on the first rows;
+    None when the first row looks like LabanEditor's."""
+    first = lines[0][1]
+    found = []
+    head = first.strip().split(_delimiter(first))[0].strip()
+    if any(c.isalpha() for c in head) and not _is_number(head):  # a name where the timestamp belongs
+        d = _delimiter(first)
+        kind = "tab-separated" if d == "\t" else f"{_DELIMITERS[d]}-separated"
+        found.append(f"a header line ('{_excerpt(first)}', {kind} names)")
+        data = lines[1][1] if len(lines) > 1 else ""
+    else:
+        data = first
+    d = _delimiter(data) if data else ","
+    if d != "," and data.count(d) >= N_FIELDS - 2:
+        found.append(f"{_DELIMITERS[d]} between values")
+    if not found:
+        return None
+    return f"found {' and '.join(found)}; expected {LAYOUT}"
+
+
 def read_kinect_csv(path, *, drop_truncated_last: bool = True, dtype=np.float32) -> KinectCapture:
     """Read a Kinect v2 CSV. A bad row raises InputError naming the file and the row (1-based line).
 
@@ -59,6 +103,9 @@ def read_kinect_csv(path, *, drop_truncated_last: bool = True, dtype=np.float32)
         lines.pop()
     if not lines:
         raise InputError(path, "no frames (expected rows of timestamp + 25 x (x, y, z, state))")
+    problem = _layout_problem(lines)
+    if problem:
+        raise InputError(path, problem, record=f"row {lines[0][0]}")
     stamps = np.empty(len(lines), dtype=np.float64)
     values = np.empty((len(lines), 4 * N_JOINTS), dtype=np.float64)
     for r, (lineno, line) in enumerate(lines):
@@ -75,6 +122,11 @@ def read_kinect_csv(path, *, drop_truncated_last: bool = True, dtype=np.float32)
     if not np.isfinite(values).all() or not np.isfinite(stamps).all():
         bad = int(np.flatnonzero(~(np.isfinite(values).all(axis=(1, 2)) & np.isfinite(stamps)))[0])
         raise InputError(path, "non-finite value", record=f"row {lines[bad][0]}")
+    back = np.flatnonzero(np.diff(stamps) <= 0)  # one rule for every reader of these files (ingest, laban)
+    if back.size:
+        k = int(back[0]) + 1
+        raise InputError(path, f"timestamps must increase (row {lines[k][0]} is not after row {lines[k - 1][0]})",
+                         record=f"row {lines[k][0]}")
     states = values[:, :, 3]
     if not np.isin(states, (0, 1, 2)).all():
         bad = int(np.flatnonzero(~np.isin(states, (0, 1, 2)).all(axis=1))[0])

@@ -57,10 +57,7 @@ def list_jobs(input_path, params: IngestParams) -> list[Job]:
 def load_clips(job: Job, params: IngestParams) -> list[Clip]:
     path = job.get("file")
     cap = read_kinect_csv(path)
-    times = (cap.timestamps_ms - cap.timestamps_ms[0]) / 1000.0
-    if np.any(np.diff(times) <= 0):
-        bad = int(np.flatnonzero(np.diff(times) <= 0)[0]) + 1
-        raise InputError(path, "timestamps must increase", record=f"row {bad + 1}")
+    times = (cap.timestamps_ms - cap.timestamps_ms[0]) / 1000.0  # increasing: the reader refuses other files
     pos = cap.positions.astype(np.float32).copy()
     pos[cap.states == 0] = np.nan
     conf = STATE_CONFIDENCE[cap.states.astype(int)]

@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import tempfile
@@ -296,8 +297,11 @@ def write_score(score: Score, path, format: str = "laban_json", overwrite: bool 
     if path.exists() and not overwrite:
         raise ArtifactExistsError(path)
     text = score_text(score, format)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    except OSError as e:
+        raise _cannot_write(path, e) from None
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as f:
             f.write(text)
@@ -305,7 +309,24 @@ def write_score(score: Score, path, format: str = "laban_json", overwrite: bool 
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes it private; give it the usual permissions
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         Path(tmp).unlink(missing_ok=True)
+        if isinstance(e, OSError):
+            raise _cannot_write(path, e) from None
         raise
     return path
+
+
+def _cannot_write(path: Path, e: OSError) -> TgtError:
+    """One line naming the folder that refused the score (read-only, full, missing permissions)."""
+    folder = _first_existing(path.parent)
+    if isinstance(e, PermissionError) or e.errno in (errno.EACCES, errno.EPERM, errno.EROFS):
+        return TgtError(f"cannot write {path}: the folder {folder} is not writable ({e.strerror})")
+    return TgtError(f"cannot write {path} in {folder}: {e.strerror or e}")
+
+
+def _first_existing(folder: Path) -> Path:
+    """The folder itself, or the nearest existing one above it (the one that refused to hold a new folder)."""
+    while not folder.exists() and folder != folder.parent:
+        folder = folder.parent
+    return folder

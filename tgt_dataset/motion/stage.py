@@ -1,7 +1,10 @@
-"""`tgt laban`: 3D motion (a Kinect CSV, or a corpus segment) -> a Labanotation score file.
+"""`tgt laban`: 3D motion (a Kinect CSV, a BVH file, or a corpus segment) -> a Labanotation score file.
 
 On a Kinect CSV it reproduces LabanEditor: gaps over 40 ms filled, frame i at 1 + 33 * i ms, keyframes by the
 "total" energy (or every frame with "naive"), symbols from the per-frame (or first-frame) body frame.
+Each file kind goes through the reader `tgt ingest` uses for it (ingest/kinect.py, ingest/bvh_source.py), so
+the two commands accept and refuse the same files; a BVH is scored on its canonical joints at its own rate,
+exactly as the corpus `tgt ingest source=bvh` makes of it.
 """
 
 from __future__ import annotations
@@ -69,22 +72,59 @@ def _load_corpus_segment(input, segment):
     return read_corpus(input).pose(str(segment), stream="3d")
 
 
-def _corpus_frames(input, segment) -> tuple[np.ndarray, np.ndarray]:
+def _canonical_frames(seq, where: str) -> tuple[np.ndarray, np.ndarray]:
+    """A 3D pose sequence (any registered skeleton) -> (frame times in ms, canonical positions, gaps filled)."""
     from tgt_dataset.skeletons import map_positions
 
-    seq = _load_corpus_segment(input, segment)
     pos = np.asarray(seq.positions)
     if pos.ndim != 3 or pos.shape[-1] != 3:
-        raise InputError(input, f"segment {segment}: expected 3D poses (T, J, 3), got {pos.shape}")
+        raise InputError(where, f"expected 3D poses (T, J, 3), got {pos.shape}")
     canon = map_positions(pos, seq.skeleton, "canonical")
-    canon = _fill_missing(canon, f"{input} segment {segment}", CANONICAL_JOINTS)
+    canon = _fill_missing(canon, where, CANONICAL_JOINTS)
     return 1000.0 * np.arange(canon.shape[0]) / float(seq.fps), canon
 
 
-def _kinect_frames(path) -> tuple[np.ndarray, np.ndarray]:
+def _corpus_frames(input, segment) -> tuple[np.ndarray, np.ndarray]:
+    return _canonical_frames(_load_corpus_segment(input, segment), f"{input} segment {segment}")
+
+
+INPUTS = "a Kinect v2 CSV, a BVH file or a corpus directory"
+
+
+def _is_bvh(path: Path) -> bool:
+    """By suffix, or by the first word of the file (a BVH begins with HIERARCHY whatever it is called)."""
+    if path.suffix.lower() == ".bvh":
+        return True
+    try:
+        with open(path, "rb") as f:
+            head = f.read(64)
+    except OSError:
+        return False
+    return head.lstrip(b"\xef\xbb\xbf \t\r\n").upper().startswith(b"HIERARCHY")
+
+
+def _bvh_frames(path: Path, unit: str = "auto") -> tuple[np.ndarray, np.ndarray]:
+    """A BVH file through the BVH ingest reader (`tgt ingest source=bvh`: same units, axes and joint matching),
+    its canonical 3D stream at the file's own rate."""
+    from tgt_dataset.ingest.bvh_source import load_clips
+    from tgt_dataset.ingest.common import IngestParams, Job
+    from tgt_dataset.ingest.words import safe_id
+
+    [clip] = load_clips(Job("bvh", safe_id(path.stem), (("file", str(path)),)),
+                        IngestParams("bvh", bvh_unit=str(unit)))
+    return _canonical_frames(clip.streams["3d"], str(path))
+
+
+def _kinect_frames(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """A Kinect v2 CSV through the one Kinect reader (`tgt ingest source=kinect` refuses what it refuses)."""
     from tgt_dataset.ingest.kinect import read_kinect_csv
 
-    cap = read_kinect_csv(path, dtype=np.float64)  # exactly as LabanEditor parses them
+    try:
+        cap = read_kinect_csv(path, dtype=np.float64)  # exactly as LabanEditor parses them
+    except InputError as e:
+        if path.suffix.lower() == ".csv":
+            raise
+        raise InputError(e.path, f"{e.what}; tgt laban reads {INPUTS}", e.record) from None
     times, positions, _ = fill_gaps(cap.timestamps_ms, cap.positions, in_ticks=cap.in_ticks)
     return times, positions
 
@@ -103,7 +143,7 @@ def _output_format(output: Path, fmt: str) -> str:
 
 def run_laban(input, output, algorithm: str = "total", segment=None, window: int = 31, sigma: float = 5.0,
               body_frame: str = "per_frame", format: str = "laban_json", overwrite: bool = False,
-              include_first: bool = False) -> tuple[Score, int]:
+              include_first: bool = False, bvh_unit: str = "auto") -> tuple[Score, int]:
     """Read, convert, write. -> (score, number of frames analysed)."""
     src, out = Path(str(input)), Path(str(output))
     fmt = _output_format(out, str(format))
@@ -117,10 +157,14 @@ def run_laban(input, output, algorithm: str = "total", segment=None, window: int
     elif src.is_file():
         if segment is not None:
             raise TgtError(f"segment={segment} needs a corpus directory as input, not the file {src}")
-        times, positions = _kinect_frames(src)
-        joints = KINECT_JOINTS
+        if _is_bvh(src):
+            times, positions = _bvh_frames(src, bvh_unit)
+            joints = CANONICAL_JOINTS
+        else:
+            times, positions = _kinect_frames(src)
+            joints = KINECT_JOINTS
     else:
-        raise TgtError(f"input {src} does not exist (expected a Kinect CSV or a corpus directory)")
+        raise TgtError(f"input {src} does not exist (expected {INPUTS})")
     if positions.shape[0] == 0:
         raise InputError(src, "no frames")
     name = out.name[: -len(".gesturebot.json")] if out.name.lower().endswith(".gesturebot.json") else out.stem
@@ -136,5 +180,6 @@ def laban_command(cfg: dict) -> None:
                          segment=cfg.get("segment"), window=cfg.get("window", 31), sigma=cfg.get("sigma", 5.0),
                          body_frame=cfg.get("body_frame", "per_frame"), format=cfg.get("format", "laban_json"),
                          overwrite=bool(cfg.get("overwrite", False)),
-                         include_first=bool(cfg.get("include_first", False)))
+                         include_first=bool(cfg.get("include_first", False)),
+                         bvh_unit=str(cfg.get("bvh_unit") or "auto"))
     print(f"wrote {cfg['output']}: {len(score)} keyframes over {n} frames")
