@@ -145,7 +145,7 @@ def sniff_text(path, kind: str, *, expect: str | None = None, what: str | None =
     enc = text_encoding(head)
     if enc is None:
         nul = " (NUL bytes)" if b"\x00" in head else ""
-        raise InputError(p, f"binary data{nul} where {name} was expected; starts {excerpt(head, 24)}")
+        raise InputError(p, f"binary data{nul} where {name} was expected; it starts {_start(head)}")
     b = head[: len(head) // 2 * 2] if enc.startswith("utf-16") else head
     text = b.decode(enc, errors="replace").lstrip("\ufeff")
     if expect is not None and not re.match(expect, text.lstrip()):
@@ -161,7 +161,7 @@ def sniff_binary(path, kind: str, magics: tuple[bytes, ...], what: str) -> bytes
     if not head:
         raise InputError(p, f"empty file; expected {what}")
     if not any(head.startswith(m) for m in magics):
-        raise InputError(p, f"not {what}; it starts {excerpt(head, 24)}")
+        raise InputError(p, f"not {what}; it starts {_start(head)}")
     return head
 
 
@@ -181,6 +181,12 @@ def _escape(s: str, n: int) -> tuple[str, int]:
         used += len(e)
         taken += 1
     return "".join(out), taken
+
+
+def _start(head: bytes, n: int = 24) -> str:
+    """The first bytes of a file, quoted and escaped (for "it starts ..." messages)."""
+    body, taken = _escape(head.decode("latin-1"), n)
+    return f"'{body}{'...' if taken < len(head) else ''}'"
 
 
 def excerpt(value, n: int = EXCERPT_CHARS) -> str:

@@ -212,3 +212,65 @@ def test_project_words_and_bad_word(tmp_path):
 def test_split_at_pauses():
     w = [WordTiming("a", 0, 1), WordTiming("b", 1.1, 2), WordTiming("c", 3, 4)]
     assert [[x.text for x in g] for g in split_at_pauses(w, 0.5)] == [["a", "b"], ["c"]]
+
+
+# -- hostile input (issue 14): bad spans, binary files, huge files, huge values ----------------------------
+def test_textgrid_whose_xmax_is_below_xmin_is_refused(tmp_path):
+    f = tmp_path / "back.TextGrid"
+    f.write_text(SHORT.replace("\n0\n2.5\n<exists>", "\n3\n2.5\n<exists>", 1))
+    with pytest.raises(InputError, match=r"back.TextGrid.*xmax 2.5 is below xmin 3"):
+        read_textgrid(f)
+    f.write_text(LONG.replace("xmin = 0\nxmax = 2.5\ntiers?", "xmin = 0\nxmax = -1\ntiers?"))
+    with pytest.raises(InputError, match="xmax -1.0 is below xmin 0.0"):
+        textgrid_words(f)
+    f.write_text(SHORT.replace('"words"\n0\n2.5', '"words"\n2.5\n0', 1))  # a tier's span backwards
+    with pytest.raises(InputError, match="tier 'words'.*xmax 0.0 is below xmin 2.5"):
+        read_textgrid(f)
+
+
+@pytest.mark.parametrize("name", ["x.TextGrid", "g.json"])
+def test_binary_word_files_are_refused_from_the_first_kb(tmp_path, name):
+    import tracemalloc
+
+    f = tmp_path / name
+    with open(f, "wb") as fh:
+        fh.truncate(40 * 2**20)  # 40 MB of NUL bytes, sparse
+    tracemalloc.start()
+    try:
+        with pytest.raises(InputError, match="binary data") as e:
+            read_word_file(f)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert len(str(e.value)) < 200 + len(str(f)) and "\x00" not in str(e.value)
+    assert peak < 4 * 2**20
+
+
+def test_oversized_word_files_are_refused_unread(tmp_path):
+    f = tmp_path / "big.json"
+    with open(f, "wb") as fh:
+        fh.write(b'{"words": [')
+        fh.truncate(5 * 2**30)  # 5 GB (sparse): above the cap of word-timing JSON
+    with pytest.raises(InputError, match="larger than any word-timing JSON file"):
+        read_word_file(f)
+
+
+def test_huge_values_are_quoted_in_part_only(tmp_path):
+    f = tmp_path / "g.json"
+    f.write_text(json.dumps({"transcript": "x", "words": [{"word": "a", "case": "success", "start": "9" * 50_000 + "x",
+                                                            "end": 1}]}))
+    with pytest.raises(InputError, match="expected a time") as e:
+        read_word_file(f)
+    assert len(str(e.value)) < 300 + len(str(f))
+    t = tmp_path / "t.TextGrid"
+    t.write_text(SHORT.replace('"IntervalTier"', '"' + "Q" * 50_000 + '"', 1))
+    with pytest.raises(InputError, match="unknown tier class") as e:
+        read_textgrid(t)
+    assert len(str(e.value)) < 300 + len(str(t))
+
+
+def test_json_that_is_not_json_is_refused_before_parsing(tmp_path):
+    f = tmp_path / "g.json"
+    f.write_text("<html><body>404 Not Found</body></html>" + " " * 10_000)
+    with pytest.raises(InputError, match=r"g.json: not a word-timing JSON file; it starts '<html>"):
+        read_word_file(f)

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from tgt_dataset.errors import InputError
+from tgt_dataset.input_guard import excerpt, sniff_text
 from tgt_dataset.records import WordTiming
 
 # A quoted string (Praat doubles a quote inside a string), the tiers flag, or a number that is not an
@@ -82,7 +83,7 @@ def parse_textgrid(text: str, path="<text>") -> TextGrid:
             raise InputError(path, f"file ends where {what} was expected")
         k, v = toks[pos]
         if k != kind:
-            raise InputError(path, f"expected {what}, found {v!r}", record=f"line {lines[pos]}")
+            raise InputError(path, f"expected {what}, found {excerpt(v)}", record=f"line {lines[pos]}")
         pos += 1
         return v
 
@@ -92,6 +93,9 @@ def parse_textgrid(text: str, path="<text>") -> TextGrid:
         raise InputError(path, 'not a TextGrid (expected File type = "ooTextFile", Object class = "TextGrid")')
     pos = 2
     xmin, xmax = take("n", "xmin"), take("n", "xmax")
+    if not xmax >= xmin:
+        raise InputError(path, f"the file's xmax {xmax} is below xmin {xmin} (its time span runs backwards)",
+                         record=f"line {lines[pos - 1]}")
     if pos < len(toks) and toks[pos][0] == "f":
         if take("f", "<exists>") == "<absent>":
             return TextGrid(xmin, xmax, ())
@@ -101,10 +105,13 @@ def parse_textgrid(text: str, path="<text>") -> TextGrid:
         kind = take("s", f"tier {ti + 1} class")
         name = take("s", f"tier {ti + 1} name")
         txmin, txmax = take("n", "tier xmin"), take("n", "tier xmax")
+        if not txmax >= txmin:
+            raise InputError(path, f"tier {excerpt(name, 40)}: xmax {txmax} is below xmin {txmin}",
+                             record=f"line {lines[pos - 1]}")
         n = int(take("n", "the number of intervals or points"))
         items = []
         for i in range(n):
-            where = f"tier {name!r} item {i + 1}"
+            where = f"tier {excerpt(name, 40)} item {i + 1}"
             if kind == "IntervalTier":
                 a, b = take("n", f"{where} xmin"), take("n", f"{where} xmax")
                 label = take("s", f"{where} text")
@@ -114,7 +121,7 @@ def parse_textgrid(text: str, path="<text>") -> TextGrid:
             elif kind == "TextTier":
                 items.append((take("n", f"{where} time"), take("s", f"{where} mark")))
             else:
-                raise InputError(path, f"unknown tier class {kind!r} (expected IntervalTier or TextTier)",
+                raise InputError(path, f"unknown tier class {excerpt(kind, 40)} (expected IntervalTier or TextTier)",
                                  record=f"tier {ti + 1}")
         tiers.append(Tier(name, kind, txmin, txmax, tuple(items)))
     return TextGrid(xmin, xmax, tuple(tiers))
@@ -122,6 +129,7 @@ def parse_textgrid(text: str, path="<text>") -> TextGrid:
 
 def read_textgrid(path) -> TextGrid:
     p = Path(path)
+    sniff_text(p, "textgrid")  # size cap; binary data (other than UTF-16 text) refused from the first KB
     try:
         data = p.read_bytes()
     except FileNotFoundError:
@@ -133,12 +141,14 @@ def word_tier(tg: TextGrid, name: str | None = None, path="<textgrid>") -> Tier:
     """The tier holding words: `name` if given, else one named like words (case-insensitive), else the only
     interval tier."""
     intervals = [t for t in tg.tiers if t.kind == "IntervalTier"]
-    names = ", ".join(f"{t.name!r}" for t in tg.tiers) or "none"
+    names = ", ".join(excerpt(t.name, 40) for t in tg.tiers[:8]) or "none"
+    if len(tg.tiers) > 8:
+        names += f" ... ({len(tg.tiers)} tiers)"
     if name:
         for t in intervals:
             if t.name == name:
                 return t
-        raise InputError(path, f"no interval tier named {name!r}; tiers: {names}")
+        raise InputError(path, f"no interval tier named {excerpt(name, 40)}; tiers: {names}")
     for want in WORD_TIER_NAMES:
         for t in intervals:
             if t.name.strip().lower() == want:

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from tgt_dataset.errors import InputError
+from tgt_dataset.input_guard import excerpt, short, sniff_text
 from tgt_dataset.records import WordTiming
 
 from .textgrid import decode_text, textgrid_words
@@ -35,12 +36,17 @@ class WordFile:
 
 def _load_json(path):
     p = Path(path)
+    # size cap and a look at the first KB before the whole file is read: binary data or a file that does not
+    # start like JSON is refused at once
+    sniff_text(p, "words_json", expect=r"[\[{]")
     try:
         return json.loads(decode_text(p.read_bytes(), p))
     except FileNotFoundError:
         raise InputError(p, "file is missing") from None
     except json.JSONDecodeError as e:
-        raise InputError(p, f"not valid JSON ({e})") from None
+        raise InputError(p, f"not valid JSON ({short(e)})") from None
+    except RecursionError:
+        raise InputError(p, "not valid JSON (nested too deeply)") from None
 
 
 def place_unaligned(words: list[tuple[str, float | None, float | None]], lo: float = 0.0) -> list[WordTiming]:
@@ -81,7 +87,7 @@ def _seconds(v, path, where: str) -> float:
             raise TypeError
         return float(v)
     except (TypeError, ValueError):
-        raise InputError(path, f"expected a time in seconds, got {v!r}", record=where) from None
+        raise InputError(path, f"expected a time in seconds, got {excerpt(v)}", record=where) from None
 
 
 def _check(words: list[WordTiming], path, first: int = 0) -> list[WordTiming]:
