@@ -17,6 +17,9 @@ split_pause: 0          # > 0: split a word file into segments at silences of at
 speaker: null           # speaker id for every segment (null: the video, the talk or the subject)
 split: null             # train | val | test for every segment (null: from the source: Yoon file names, H36M subjects; else train)
 image_height: null      # pixels of the source video; the pixel thresholds below are at 720 p and scale with it (null: 720)
+image_width: null       # pixels; with image_height, normalised OpenPose coordinates are stored as pixels (else as image_norm)
+keypoints: auto         # OpenPose joint layout: auto (from the geometry; stops when unsure) | body25 | body25b | coco18
+coordinates: auto       # OpenPose coordinates: auto (by their range) | pixels | unit (0..1, --keypoint_scale 3) | signed (-1..1, 4)
 on_error: raise         # raise: stop at the first unreadable file; skip: record it in the report and go on
 with_truth: true        # synth: carry the ground-truth gestures of truth/ into the corpus
 copy_audio: true        # write each video's audio into the corpus as 16-bit mono WAV (audio.parquet lists them)

@@ -10,7 +10,9 @@ import numpy as np
 
 from .errors import TgtError
 
-SPACES = ("image_px", "camera_m", "root_rel_m")
+# image_norm: 2D as fractions of the frame (x / width, y / height, origin top-left), for detector output
+# written normalised (OpenPose --keypoint_scale) whose frame size is not known
+SPACES = ("image_px", "image_norm", "camera_m", "root_rel_m")
 
 
 class GestureType(str, Enum):

@@ -77,6 +77,14 @@ _OPENPOSE_TO_CANONICAL = {
     "l_hip": ("LHip",), "r_hip": ("RHip",),
 }
 _BODY25_TO_CANONICAL = dict(_OPENPOSE_TO_CANONICAL, pelvis=("MidHip",), spine=("MidHip", "Neck"))
+# OpenPose's BODY_25B (poseParameters.cpp): the 17 MS-COCO points, then UpperNeck, HeadTop and the feet. It has
+# no neck between the shoulders (UpperNeck sits under the chin) and no mid-hip: both are derived means.
+_BODY25B_NAMES = ("Nose", "LEye", "REye", "LEar", "REar", "LShoulder", "RShoulder", "LElbow", "RElbow", "LWrist",
+                  "RWrist", "LHip", "RHip", "LKnee", "RKnee", "LAnkle", "RAnkle", "UpperNeck", "HeadTop",
+                  "LBigToe", "LSmallToe", "LHeel", "RBigToe", "RSmallToe", "RHeel")
+_BODY25B_PARENTS = (17, 0, 0, 1, 2, 17, 17, 5, 6, 7, 8, 5, 6, 11, 12, 13, 14, -1, 17, 15, 19, 15, 16, 22, 16)
+_BODY25B_TO_CANONICAL = dict(_OPENPOSE_TO_CANONICAL, neck=("LShoulder", "RShoulder"),
+                             spine=("LHip", "RHip", "LShoulder", "RShoulder"))
 
 _KINECT_NAMES = ("spineBase", "spineMid", "neck", "head", "shoulderL", "elbowL", "wristL", "handL",
                  "shoulderR", "elbowR", "wristR", "handR", "hipL", "kneeL", "ankleL", "footL", "hipR", "kneeR",
@@ -115,6 +123,7 @@ _REGISTRY: dict[str, Skeleton] = {
         CANONICAL,
         Skeleton("openpose_body25", _BODY25_NAMES, _BODY25_PARENTS, _BODY25_TO_CANONICAL),
         Skeleton("openpose_coco18", _COCO18_NAMES, _COCO18_PARENTS, _OPENPOSE_TO_CANONICAL),
+        Skeleton("openpose_body25b", _BODY25B_NAMES, _BODY25B_PARENTS, _BODY25B_TO_CANONICAL),
         Skeleton("kinect_v2", _KINECT_NAMES, _KINECT_PARENTS, _KINECT_TO_CANONICAL),
         Skeleton("h36m_17", _H36M_NAMES, _H36M_PARENTS, _H36M_TO_CANONICAL),
         Skeleton("panoptic_15", _PANOPTIC_NAMES, _PANOPTIC_PARENTS, _PANOPTIC_TO_CANONICAL),

@@ -190,13 +190,18 @@ def _ratio(mask: np.ndarray, valid: np.ndarray) -> float:
 
 
 def clip_filters(positions: np.ndarray, skeleton, thresholds: ClipThresholds = ClipThresholds(), *,
-                 n_people: np.ndarray | None = None,
-                 image_height: float | None = None) -> tuple[bool, list[str], dict]:
-    """Decide whether a 2D detector clip (image_px) is usable. Returns (keep, reasons, stats): every failed
-    filter adds one reason that states the measured value and the threshold; stats holds all measurements.
+                 n_people: np.ndarray | None = None, image_height: float | None = None,
+                 space: str = "image_px") -> tuple[bool, list[str], dict]:
+    """Decide whether a 2D detector clip is usable. Returns (keep, reasons, stats): every failed filter adds
+    one reason that states the measured value and the threshold; stats holds all measurements.
 
     n_people: people detected per frame (OpenPose), for the crowd filter; image_height: pixels (the pixel
-    thresholds are given at `thresholds.reference_height`)."""
+    thresholds are given at `thresholds.reference_height`). space: "image_px", or "image_norm" (fractions of
+    a frame of unknown size: the pixel-size filters, too small and still picture, cannot be measured; their
+    stats are NaN and `size_filters` says why; the other filters are ratios and apply as they are)."""
+    if space not in ("image_px", "image_norm"):
+        raise TgtError(f"clip_filters expects image_px or image_norm positions, got {space!r}")
+    pixels = space == "image_px"
     th = thresholds
     pos = np.asarray(positions, dtype=np.float32)
     if pos.ndim != 3 or pos.shape[-1] != 2:
@@ -217,9 +222,11 @@ def clip_filters(positions: np.ndarray, skeleton, thresholds: ClipThresholds = C
         has_nose = both & ~np.isnan(nose).any(-1)
         sideways = has_nose & ((nose[:, 0] < lo) | (nose[:, 0] > hi))
         width = np.linalg.norm(ls - rs, axis=-1)
-        small = both & (width < th.min_shoulder_px * px)
+        small = both & (width < th.min_shoulder_px * px) & pixels
     stds = np.nanstd(c[:, upper], axis=0) if (~c_missing[:, upper]).sum() > 1 else np.zeros((len(upper), 2))
     motion = float(np.nanmax(np.nan_to_num(stds, nan=0.0))) / px if t > 1 else 0.0
+    if not pixels:
+        motion = float("nan")
     stats = {
         "frames": t,
         "empty_ratio": float(empty.mean()) if t else 1.0,
@@ -227,11 +234,14 @@ def clip_filters(positions: np.ndarray, skeleton, thresholds: ClipThresholds = C
         "missing_upper_ratio": _ratio(c_missing[:, upper].any(axis=1), np.ones(t, bool)),
         "back_ratio": _ratio(back, seen),
         "sideways_ratio": _ratio(sideways, seen),
-        "small_ratio": _ratio(small, seen),
-        "shoulder_px_median": float(np.nanmedian(width[both])) if both.any() else float("nan"),
+        "small_ratio": _ratio(small, seen) if pixels else float("nan"),
+        "shoulder_px_median": float(np.nanmedian(width[both])) if both.any() and pixels else float("nan"),
         "motion_std_px": motion,
         "mean_people": float(np.mean(n_people)) if n_people is not None and len(n_people) else float("nan"),
     }
+    if not pixels:
+        stats["size_filters"] = "not measured: normalised coordinates (image_norm), frame size unknown"
+        stats["shoulder_width_median"] = float(np.nanmedian(width[both])) if both.any() else float("nan")
     reasons = []
 
     def check(bad: bool, text: str):
@@ -253,10 +263,10 @@ def clip_filters(positions: np.ndarray, skeleton, thresholds: ClipThresholds = C
     check(stats["sideways_ratio"] > th.max_sideways_ratio,
           f"sideways: nose outside the shoulders in {stats['sideways_ratio']:.0%} of frames > "
           f"{th.max_sideways_ratio:.0%}")
-    check(stats["small_ratio"] > th.max_small_ratio,
+    check(pixels and stats["small_ratio"] > th.max_small_ratio,
           f"too small: shoulders under {th.min_shoulder_px * px:.0f} px in {stats['small_ratio']:.0%} of frames > "
           f"{th.max_small_ratio:.0%}")
-    check(seen.any() and t > 1 and motion < th.still_max_std_px,
+    check(pixels and seen.any() and t > 1 and motion < th.still_max_std_px,
           f"still picture: upper joints move {motion:.2f} px (std) < {th.still_max_std_px:g}")
     return not reasons, reasons, stats
 

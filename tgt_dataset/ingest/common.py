@@ -39,6 +39,9 @@ class IngestParams:
     reject: bool = False  # drop clips that fail a filter (the TED pipeline) instead of only reporting it
     clean: CleanParams | None = None  # None: store poses as read
     image_height: float | None = None
+    image_width: float | None = None  # with image_height: normalised OpenPose coordinates become pixels
+    keypoints: str = "auto"  # OpenPose joint layout: auto | body25 | body25b | coco18
+    coordinates: str = "auto"  # OpenPose coordinates: auto | pixels | unit (0..1) | signed (-1..1)
     track_max_jump: float = 1.0
     track_reacquire: int = 25
     bvh_unit: str = "auto"

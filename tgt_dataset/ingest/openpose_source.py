@@ -5,8 +5,11 @@ video each). words: a word-timing file (for one video), or a folder holding `<vi
 `<video>/` with several files (for one video, a folder with neither: every word file in it, one segment
 each). audio: a file (one video) or a folder holding `<video>.<wav|mp3|...>`.
 Frame n is at n / fps seconds (fps default 25; the folder does not say). Segments: segmenting.py.
-Streams: "2d" (BODY_25 or COCO-18 of the main speaker), "face2d" (openpose_face70) and "hands2d"
-(openpose_hands42, left hand first) when the files have them.
+Streams: "2d" (BODY_25 order or COCO-18 of the main speaker), "face2d" (openpose_face70) and "hands2d"
+(openpose_hands42, left hand first) when the files have them; BODY_25B files also give "2d_native"
+(openpose_body25b, the files' own points) and mark the derived neck and mid-hip of "2d" in `filled`.
+The layout (`keypoints=`) and the coordinates (`coordinates=`, `image_width`/`image_height`) are decided per
+video (openpose.py) and recorded in each clip's report stats and notes.
 """
 
 from __future__ import annotations
@@ -18,20 +21,46 @@ from tgt_dataset.records import PoseSequence, Segment
 
 from .audio import audio_info, find_audio
 from .common import Clip, IngestParams, Job, slice_stream
-from .openpose import FACE_SKELETON, HANDS_SKELETON, read_openpose_folder
+from .openpose import (COORDINATES_OPTIONS, FACE_SKELETON, HANDS_SKELETON, KEYPOINTS_OPTIONS, NATIVE_SKELETON,
+                       read_openpose_folder)
 from .segmenting import plan_segments
 from .words import WORD_SUFFIXES, find_word_files, read_word_file, safe_id
 
 DEFAULT_FPS = 25.0
 
 
+def _has_frame_files(folder: Path) -> bool:
+    """Whether a folder holds `*.json` files (a folder named `talk.json` is a video folder, not a frame)."""
+    return any(p.is_file() for p in folder.glob("*.json"))
+
+
+def check_options(params: IngestParams) -> None:
+    from tgt_dataset.errors import TgtError
+
+    if params.keypoints not in KEYPOINTS_OPTIONS:
+        raise TgtError(f"keypoints={params.keypoints!r}; expected one of {', '.join(KEYPOINTS_OPTIONS)}")
+    if params.coordinates not in COORDINATES_OPTIONS:
+        raise TgtError(f"coordinates={params.coordinates!r}; expected one of {', '.join(COORDINATES_OPTIONS)}")
+    for k in ("image_width", "image_height"):
+        v = getattr(params, k)
+        if v is not None and not v > 0:
+            raise TgtError(f"{k}={v!r}; expected a positive number of pixels")
+
+
+def image_size(params: IngestParams) -> tuple[float, float] | None:
+    """(width, height) when both are given: normalised coordinates then become pixels."""
+    if params.image_width and params.image_height:
+        return float(params.image_width), float(params.image_height)
+    return None
+
+
 def video_folders(root) -> list[Path]:
     root = Path(root)
     if not root.is_dir():
         raise InputError(root, "expected a folder of OpenPose JSON files, or a folder of such folders")
-    if any(root.glob("*.json")):
+    if _has_frame_files(root):
         return [root]
-    subs = sorted(d for d in root.iterdir() if d.is_dir() and any(d.glob("*.json")))
+    subs = sorted(d for d in root.iterdir() if d.is_dir() and _has_frame_files(d))
     if not subs:
         raise InputError(root, "no OpenPose JSON files (*.json) in the folder or its subfolders")
     return subs
@@ -71,6 +100,7 @@ def _audio_input(audio, video: str, single: bool) -> str | None:
 
 
 def list_jobs(input_path, params: IngestParams) -> list[Job]:
+    check_options(params)
     folders = video_folders(input_path)
     single = len(folders) == 1
     jobs = []
@@ -93,13 +123,18 @@ def read_words(job: Job, params: IngestParams, fps: float):
 def video_streams(job: Job, params: IngestParams, fps: float):
     """The OpenPose video of a job as whole-video streams, plus the reader's output (people counts etc.)."""
     v = read_openpose_folder(job.get("poses"), name=job.video, max_jump=params.track_max_jump,
-                             reacquire=params.track_reacquire)
+                             reacquire=params.track_reacquire, keypoints=params.keypoints,
+                             coordinates=params.coordinates, image_size=image_size(params))
     start = float(v.frame_numbers[0]) / fps
-    streams = {"2d": PoseSequence(v.body, fps, v.skeleton, "image_px", start=start, confidence=v.body_conf)}
+    streams = {"2d": PoseSequence(v.body, fps, v.skeleton, v.space, start=start, confidence=v.body_conf,
+                                  filled=v.derived)}
+    if v.native is not None:
+        streams["2d_native"] = PoseSequence(v.native, fps, NATIVE_SKELETON[v.layout], v.space, start=start,
+                                            confidence=v.native_conf)
     if v.face is not None:
-        streams["face2d"] = PoseSequence(v.face, fps, FACE_SKELETON, "image_px", start=start, confidence=v.face_conf)
+        streams["face2d"] = PoseSequence(v.face, fps, FACE_SKELETON, v.space, start=start, confidence=v.face_conf)
     if v.hands is not None:
-        streams["hands2d"] = PoseSequence(v.hands, fps, HANDS_SKELETON, "image_px", start=start,
+        streams["hands2d"] = PoseSequence(v.hands, fps, HANDS_SKELETON, v.space, start=start,
                                           confidence=v.hands_conf)
     return v, streams
 
@@ -124,6 +159,7 @@ def cut_clips(job: Job, params: IngestParams, v, video_streams: dict, plans, *, 
         _, dur, _ = audio_info(audio)
         if dur + 1.0 / fps < span[1]:
             base_notes.append(f"audio ({dur:.2f} s) is shorter than the poses ({span[1]:.2f} s)")
+    base_notes += list(v.notes)
     absent = int((~v.present).sum())
     if absent:
         base_notes.append(f"{absent} frame number(s) without a JSON file (NaN)")
@@ -140,7 +176,8 @@ def cut_clips(job: Job, params: IngestParams, v, video_streams: dict, plans, *, 
         seg = Segment(id=safe_id(p.id), video=job.video, speaker=speaker, start=main.start,
                       end=main.start + main.n_frames / fps, words=p.words, split=split)
         stats = {"first_frame": int(v.frame_numbers[i0]) if len(n_people) else -1,
-                 "max_people": int(n_people.max()) if len(n_people) else 0}
+                 "max_people": int(n_people.max()) if len(n_people) else 0,
+                 "keypoints": v.layout, "coordinates": v.coordinates}
         clips.append(Clip(segment=seg, streams=streams, detector_2d=True, n_people=n_people,
                           image_height=params.image_height, notes=notes, stats=stats,
                           sources=tuple(x for _, x in job.inputs)))

@@ -74,7 +74,7 @@ def process_clip(clip: Clip, params: IngestParams) -> tuple[ClipOutcome, dict[st
     elif clip.detector_2d and "2d" in streams:
         s = streams["2d"]
         _, flags, fstats = clip_filters(s.positions, s.skeleton, params.filters, n_people=clip.n_people,
-                                        image_height=clip.image_height or params.image_height)
+                                        image_height=clip.image_height or params.image_height, space=s.space)
         stats.update(fstats)
     kept = not (empty or (flags and params.reject))
     reasons = flags if not kept else []
@@ -98,8 +98,10 @@ def clean_streams(streams: dict[str, PoseSequence], params: IngestParams, clip: 
     out, stats = {}, {}
     h = clip.image_height or params.image_height or 720.0
     for name, s in streams.items():
-        if clip.detector_2d and name in DETECTOR_STREAMS and s.space == "image_px":
-            p = replace(cp, outlier_min_deviation=cp.outlier_min_deviation * h / 720.0)
+        if clip.detector_2d and name in DETECTOR_STREAMS and s.space in ("image_px", "image_norm"):
+            # image_norm: px at 720 p as a fraction of the frame height
+            unit = h / 720.0 if s.space == "image_px" else 1.0 / 720.0
+            p = replace(cp, outlier_min_deviation=cp.outlier_min_deviation * unit)
             pos, filled, st = clean_positions(s.positions, p)
         else:
             pos, filled = interpolate_gaps(s.positions, cp.max_gap)

@@ -32,7 +32,8 @@ log = logging.getLogger(__name__)
 ON_ERROR = ("raise", "skip")
 INGEST_KEYS = {"source", "input", "out", "words", "audio", "words_format", "tier", "word_time_unit", "fps",
                "clip_seconds", "split_pause", "speaker", "split", "image_height", "on_error", "with_truth",
-               "copy_audio", "keep_raw", "track", "bvh_unit", "filters", "clean"}
+               "copy_audio", "keep_raw", "track", "bvh_unit", "filters", "clean", "keypoints", "coordinates",
+               "image_width"}
 from tgt_dataset.config import COMMON_KEYS  # noqa: E402
 
 
@@ -146,7 +147,8 @@ def params_from_config(cfg: dict) -> IngestParams:
         speaker=opt("speaker"), split=opt("split"), filters=thresholds, reject=reject, clean=clean,
         image_height=opt("image_height", float), track_max_jump=float(t["max_jump"]),
         track_reacquire=int(t["reacquire"]), bvh_unit=str(cfg["bvh_unit"]), with_truth=bool(cfg["with_truth"]),
-        copy_audio=bool(cfg["copy_audio"]), keep_raw=bool(cfg["keep_raw"]))
+        copy_audio=bool(cfg["copy_audio"]), keep_raw=bool(cfg["keep_raw"]), image_width=opt("image_width", float),
+        keypoints=str(cfg.get("keypoints", "auto")), coordinates=str(cfg.get("coordinates", "auto")))
 
 
 def _dataclass_from(cls, values: dict, group: str):
