@@ -220,3 +220,62 @@ def test_video_folders_named_like_json_files(tmp_path):
     one = write_frames(tmp_path / "one", _frames(body25_person, n=3))
     (one / "vid_000000000099_keypoints.json").mkdir()
     assert read_openpose_folder(one).n_frames == 3
+
+
+def _rewrite_as_body25b(src, dst):
+    """Real BODY_25 frames rewritten in BODY_25B order (UpperNeck between the neck and the nose, no HeadTop)."""
+    dst.mkdir(parents=True)
+    for f in sorted(src.glob("*.json")):
+        d = json.loads(f.read_text())
+        for person in d["people"]:
+            kp = np.array(person["pose_keypoints_2d"]).reshape(25, 3)
+            out = np.zeros((25, 3))
+            for i, n in enumerate(B25B):
+                if n in B25.joint_names:
+                    out[i] = kp[B25.index(n)]
+            neck, nose = kp[B25.index("Neck")], kp[B25.index("Nose")]
+            if neck[2] > 0 and nose[2] > 0:
+                out[B25B.index("UpperNeck")] = 0.5 * (neck + nose)
+            person["pose_keypoints_2d"] = out.ravel().tolist()
+        (dst / f.name).write_text(json.dumps(d))
+    return dst
+
+
+@pytest.mark.parametrize("name", ["signer_body25_face_hands", "upper_body_93_frames"])
+def test_real_poses_written_as_body25b_are_detected_and_mapped_back(real, tmp_path, name):
+    src = real / "openpose" / name
+    orig = read_openpose_folder(src)
+    v = read_openpose_folder(_rewrite_as_body25b(src, tmp_path / name))
+    assert v.layout == "body25b" and v.skeleton == "openpose_body25"
+    same = [i for i, n in enumerate(B25.joint_names) if n not in ("Neck", "MidHip")]
+    np.testing.assert_allclose(v.body[:, same], orig.body[:, same], rtol=1e-6)
+    # the derived neck (mean of the shoulders) lies close to OpenPose's own neck: within a tenth of the shoulders
+    sh = np.linalg.norm(orig.body[:, B25.index("RShoulder")] - orig.body[:, B25.index("LShoulder")], axis=-1)
+    err = np.linalg.norm(v.body[:, B25.index("Neck")] - orig.body[:, B25.index("Neck")], axis=-1)
+    ok = np.isfinite(err)
+    assert ok.any() and (err[ok] < 0.1 * sh[ok]).all()
+    assert v.derived[ok, B25.index("Neck")].all()
+
+
+def test_frames_mixing_normalised_and_pixel_coordinates_are_refused(tmp_path):
+    px = _frames(body25_person, n=4, scale=0.7)
+    frames = px[:2] + _normalised(px[2:])
+    folder = write_frames(tmp_path / "v", frames)
+    with pytest.raises(InputError, match="within -1..1") as e:
+        read_openpose_folder(folder)
+    assert "vid_000000000002_keypoints.json" in str(e.value) and "frame 2" in str(e.value)
+
+
+def test_normalised_clip_is_cleaned_in_frame_units(tmp_path):
+    from tgt_dataset.ingest.clean import CleanParams
+
+    px = _frames(body25_person, n=40, scale=0.7)
+    px[20][0][B25.index("RWrist"), :2] += (300.0, 0.0)  # a glitch of 300 px, a quarter of the frame
+    folder = write_frames(tmp_path / "talk", _normalised(px))
+    out = tmp_path / "corpus"
+    ingest("openpose", folder, out, IngestParams("openpose", clean=CleanParams(outlier_min_deviation=2.0)),
+           workers=1)
+    p = read_corpus(out).pose("talk", "2d")
+    assert p.space == "image_norm"
+    w = p.positions[:, B25.index("RWrist"), 0]
+    assert abs(w[20] - w[19]) < 0.01  # replaced: the 2 px floor is 2/720 of the frame, not 2 frame widths

@@ -266,7 +266,7 @@ def detect_layout(people, n_points: int, path="<poses>") -> tuple[str, str]:
     shoulder widths of the midpoint of points 2 and 5, both shoulders over SHOULDER_NOSE_MIN from the nose),
     BODY_25B when as many put eyes at points 1-2 (within EYE_NOSE_MAX shoulder widths, points 5-6, of the
     nose); else an InputError naming `path` (no person shows the points, or the readings are mixed). 18
-    points: COCO-18 unless the people contradict it (eyes at 1-2: an error)."""
+    points: COCO-18 unless half or more of those people contradict it (eyes at 1-2: an error)."""
     arrs = [np.reshape(np.asarray(a, dtype=np.float64), (-1, n_points, 3)) for a in people]
     allp = np.concatenate(arrs) if arrs else np.zeros((0, n_points, 3))
     neck, eyes = _layout_votes(allp)
@@ -274,12 +274,12 @@ def detect_layout(people, n_points: int, path="<poses>") -> tuple[str, str]:
     votes = nn + ne
     tally = (f"of {total} detected people, {nn} have a neck at point 1 between the shoulders 2 and 5, "
              f"{ne} have eyes at points 1-2 beside the nose")
-    if n_points == 18:
-        if votes == 0 or nn >= LAYOUT_MIN_SHARE * votes:
-            return "coco18", (f"18 points: COCO-18 ({nn} of {total} people show its neck between the shoulders)"
-                              if nn else "18 points: COCO-18 (no person shows the neck and shoulders clearly)")
-        what = "contradicts" if ne >= LAYOUT_MIN_SHARE * votes else "does not clearly support"
-        raise InputError(path, f"18 points a person is COCO-18, but the geometry {what} it ({tally}; COCO-18 "
+    if n_points == 18:  # one layout has 18 points: the geometry can only contradict it
+        if ne * 2 < votes or votes == 0:
+            return "coco18", (f"COCO-18: 18 points; {nn} of {votes} people that show points 0-5 clearly have a "
+                              "neck at point 1" if votes else "COCO-18: 18 points (no person shows points 0-5 "
+                              "clearly)")
+        raise InputError(path, f"18 points a person is COCO-18, but the geometry contradicts it ({tally}; COCO-18 "
                                "has the neck at 1); this reader takes BODY_25, BODY_25B and COCO-18 only")
     if n_points != 25:
         raise InputError(path, f"{n_points} points a person; expected 25 (BODY_25, BODY_25B) or 18 (COCO-18)")
