@@ -5,6 +5,7 @@ preset: default              # default | tiny (tests: tiny models, few epochs)
 talks: 8                     # synthetic talks (videos)
 clips_per_talk: 6
 eval_segments: 12            # held-out clips evaluated by `tgt eval motion`
+heldout_talks: 3             # talks of the held-out synthetic corpus (another seed) the evaluation uses
 lifter_epochs: 6             # short lifter training (150 batches each) so the demo stays within minutes
 release_version: 0.1.0
 allow_missing: false         # skip commands this checkout lacks instead of failing

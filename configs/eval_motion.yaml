@@ -1,11 +1,22 @@
 defaults:
   - common
   - _self_
-corpus: ${work}/annotated                # ground-truth 3D motion and the held-out split
+corpus: ${work}/annotated                # ground-truth 3D motion (any corpus: a held-out `tgt synth` output works)
 audio_dir: ${work}/synth/audio           # the clips' own speech: <video>.wav, cut to each clip
-split: test
-max_segments: 20
-systems: [ground_truth, ours, random, robot]
+split: test                              # test | val | train | all (every segment of `corpus`)
+max_segments: 20                         # 0: every segment of the split
+systems: [ground_truth, noise_floor, ours, ours_paper, random, robot]
+                                         # noise_floor: training truth scored against the held-out truth
+                                         # ours: the default preset; ours_paper: preset=paper (the authors')
+seeds: null                              # generation seeds (mean ± sd over them); null: [seed]
+noise_floor_corpus: null                 # training truth for noise_floor (null: the FGD autoencoder's training segments)
+preset: default                          # settings of `ours` (generate.yaml keys below override it)
+blend: null
+join: null
+smooth_sigma: null
+window: null
+sample: null
+rest_pause_s: null
 conditions: [text, speech]               # text: held-out text through the TTS; speech: the clips' own speech
 libraries: ${work}/libraries
 classifier: ${work}/models/classifier

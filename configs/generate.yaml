@@ -13,8 +13,14 @@ encoder: null                            # text encoder for the robot baseline a
 tts: espeak
 out: ${work}/generated/latest            # output folder (refuses to overwrite unless overwrite=true)
 fps: 25
-blend: 7                                 # frames of interpolation between gestures (authors: 7 at 25 fps)
-smooth_sigma: 1.0                        # light Gaussian smoothing of the merged motion (frames)
+preset: default                          # default (docs/decisions/generator.md) | paper (the authors' generator:
+                                         #   5-word window, random member of the matched cluster, 7-frame linear blend)
+blend: null                              # frames of each join between gestures (null: the preset's, 7)
+join: null                               # hermite (position and velocity continuous) | linear (null: the preset's)
+smooth_sigma: null                       # Gaussian smoothing of the merged motion in frames (null: preset's, 1 / 0)
+window: null                             # classifier smoothing window in words (null: preset's: the trained one / 5)
+sample: null                             # imagistic sampling: word | cluster (null: the preset's: word / cluster)
+rest_pause_s: null                       # silent pauses this long go to rest (null: the preset's: 1.0 s / never)
 rest_frames: 12                          # frames to return to rest at the end
 video: true                              # stick-figure MP4 with the audio
 recording: true                          # rerun .rrd with motion, audio, words and types

@@ -98,8 +98,7 @@ def read_word_file(path):
 
 def generate_command(cfg: dict) -> None:
     t0 = time.perf_counter()
-    gcfg = GeneratorConfig(fps=float(cfg["fps"]), blend=int(cfg["blend"]), smooth_sigma=float(cfg["smooth_sigma"]),
-                           rest_frames=int(cfg["rest_frames"]))
+    gcfg = config_from(cfg)
     method = cfg["method"]
     gen = load_generator(cfg["libraries"], cfg["classifier"], cfg["word_selector"],
                          robot_library=cfg.get("robot_library"), encoder=cfg.get("encoder"),
@@ -125,6 +124,15 @@ def generate_command(cfg: dict) -> None:
     print(f"outputs in {cfg['out']}: " + ", ".join(sorted(files.values())))
     print(f"generated {motion.duration:.2f} s of motion for {len(motion.speech.words)} words in "
           f"{1000 * (t2 - t1):.0f} ms")
+
+
+def config_from(cfg: dict) -> GeneratorConfig:
+    """The generator settings of a command's config: `preset` (default | paper), then any of its keys given
+    (blend, smooth_sigma, rest_frames, window, sample; null keeps the preset's value)."""
+    keys = {"blend": int, "smooth_sigma": float, "rest_frames": int, "window": int, "sample": str, "join": str,
+            "rest_pause_s": float}
+    over = {k: f(cfg[k]) for k, f in keys.items() if cfg.get(k) not in (None, "", "null", "auto")}
+    return GeneratorConfig.preset_config(str(cfg.get("preset") or "default"), fps=float(cfg.get("fps", 25)), **over)
 
 
 def _device(spec: str) -> str:

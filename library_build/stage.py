@@ -24,6 +24,7 @@ from tgt_dataset.provenance import STAGE_FILE, file_manifest, stage_record
 from tgt_dataset.skeletons import CANONICAL
 
 from .beat import BeatParams, build_beat_library
+from .heldout import SEGMENTS_FILE, corpus_split_ids, resolve_split, segment_record
 from .clips import Limits, extract_clips, screen, select_source
 from .imagistic import Embedder, ImagisticParams, TextEmbedder, build_imagistic_library
 from .library import FORMAT, MANIFEST, NAMES
@@ -33,7 +34,7 @@ log = logging.getLogger(__name__)
 
 TYPE_OF = {"imagistic": "Imagistic", "beat": "Beat", "no_gesture": "No-Gesture"}
 CONFIG_KEYS = {"corpus", "out", "library", "stream", "fps", "source", "encoder", "encoder_batch", "progress",
-               "limits", "beat", "imagistic", "energy"}
+               "limits", "beat", "imagistic", "energy", "split"}
 
 
 def build_libraries(corpus, out, libraries=NAMES, *, fps: float = 25.0, stream: str = "3d", source: str = "auto",
@@ -41,8 +42,13 @@ def build_libraries(corpus, out, libraries=NAMES, *, fps: float = 25.0, stream: 
                     no_gesture: NoGestureParams = NoGestureParams(),
                     imagistic: ImagisticParams = ImagisticParams(), encoder: str | None = None,
                     embed: Embedder | None = None, device: str = "cpu", encoder_batch: int = 32,
-                    config: dict | None = None, overwrite: bool = False, progress: bool = True) -> dict:
+                    config: dict | None = None, overwrite: bool = False, progress: bool = True,
+                    split: str = "auto") -> dict:
     """Build the named libraries from a corpus into `out`; returns {library: stats} (see stats.json).
+
+    split: the segments whose gestures are used: auto (train when the corpus has splits, else all) | train |
+    val | test | all. The segments used are recorded in <out>/segments.json (heldout.py), so an evaluation can
+    refuse libraries that hold one of its segments.
 
     embed: a `sentence words -> (n, d)` function to use instead of the encoder (the manifest then records
     `encoder` as given, so queries must pass the same function to load_libraries)."""
@@ -52,7 +58,11 @@ def build_libraries(corpus, out, libraries=NAMES, *, fps: float = 25.0, stream: 
         raise TgtError(f"unknown library {', '.join(bad) or '(none)'}; expected all or one of {', '.join(NAMES)}")
     limits = {n: (limits or {}).get(n, Limits()) for n in libraries}
     corp = read_corpus(resolve_corpus(corpus))
+    split = resolve_split(corp, split)
+    in_split = set(corpus_split_ids(corp, split))
     gestures = select_source(corp.gestures_df, source)
+    gestures = gestures[gestures["segment"].astype(str).isin(in_split)]
+    log.info("%s: split %s, %d segments", corp.path, split, len(in_split))
     log.info("%s: %d gestures (source %s) of which %s", corp.path, len(gestures), source,
              ", ".join(f"{(gestures['type'] == TYPE_OF[n]).sum()} {n}" for n in libraries))
     clips, cut_rejects = extract_clips(corp, tuple(TYPE_OF[n] for n in libraries), fps, stream, gestures, progress)
@@ -84,6 +94,9 @@ def build_libraries(corpus, out, libraries=NAMES, *, fps: float = 25.0, stream: 
             "joints": list(CANONICAL.joint_names), "encoder": encoder, "stream": stream, "source": source,
             "libraries": {n: _counts(b.stats) for n, b in built.items()},
         }
+        used = segment_record(corp, gestures["segment"].astype(str).unique(), split)
+        w.write_json(SEGMENTS_FILE, used)
+        manifest["split"], manifest["segments"] = split, len(used["segments"])
         w.write_json(MANIFEST, manifest)
         (w.file("report.md")).write_text(report(built))
         w.counts.update({f"{n}_entries": b.stats["entries"] for n, b in built.items()})
@@ -180,6 +193,7 @@ def build_libraries_command(cfg: dict) -> None:
         no_gesture=_params(NoGestureParams, energy, "energy"),
         imagistic=_params(ImagisticParams, img, "imagistic", seed=int(cfg["seed"])),
         encoder=cfg.get("encoder"), device=str(cfg.get("device", "cpu")),
-        encoder_batch=int(cfg.get("encoder_batch", 32)), config=cfg, overwrite=bool(cfg["overwrite"]), progress=bool(cfg["progress"]))
+        encoder_batch=int(cfg.get("encoder_batch", 32)), config=cfg, overwrite=bool(cfg["overwrite"]),
+        progress=bool(cfg["progress"]), split=str(cfg.get("split") or "auto"))
     print(f"wrote {cfg['out']}")
     print(summary_line(stats))

@@ -43,11 +43,19 @@ def demo_steps(cfg: dict) -> list[tuple[str, list[str]]]:
     steps += [
         # FGD features learnt from the motion the systems are compared with (the true 3D here)
         ("train fgd-ae", [f"corpus={work}/synth/corpus"] + (["epochs=3"] if tiny else [])),
-        # the synthetic corpus's true 3D is the ground truth the systems are compared with
-        ("eval motion", [f"corpus={work}/synth/corpus", f"max_segments={cfg['eval_segments']}"]),
+        # evaluated on talks no model or library has seen: a second synthetic corpus of another seed, its true
+        # 3D the ground truth (eval motion refuses any model or library whose provenance holds one of them)
+        ("synth", [f"talks={cfg['heldout_talks']}", f"clips_per_talk={cfg['clips_per_talk']}",
+                   f"out={work}/heldout", f"seed={int(cfg['seed']) + 1000}"]),
+        ("eval motion", [f"corpus={work}/heldout/corpus", f"audio_dir={work}/heldout/audio", "split=all",
+                         f"max_segments={cfg['eval_segments']}"]),
         ("release", [f"version={cfg['release_version']}"]),
     ]
-    return [(name, common + extra) for name, extra in steps]
+    out = []
+    for name, extra in steps:  # a step's own seed= replaces the common one
+        own = {o.split("=", 1)[0] for o in extra}
+        out.append((name, [o for o in common if o.split("=", 1)[0] not in own] + extra))
+    return out
 
 
 def demo_command(cfg: dict) -> None:

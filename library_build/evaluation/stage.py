@@ -16,20 +16,23 @@ from tgt_dataset.errors import TgtError
 from tgt_dataset.provenance import sha256_input
 
 from . import metrics as M
+from ..heldout import SEGMENTS_FILE, check_held_out, segment_record
 from .fgd import FGDConfig, FGDModel, train_autoencoder
 
 log = logging.getLogger(__name__)
 
 
-def corpus_motions(corpus_dir, stream: str = "3d", split: str | None = None) -> list[np.ndarray]:
+def corpus_motions(corpus_dir, stream: str = "3d", split: str | None = None, with_ids: bool = False):
+    """Every segment's `stream` motion (of one split when given); with_ids: (motions, segment ids)."""
     corpus = read_corpus(corpus_dir)
-    out = []
+    out, ids = [], []
     for seg in corpus.segments():
         if (split is None or seg.split == split) and corpus.has_poses(seg.id) and stream in corpus.streams(seg.id):
             out.append(corpus.pose(seg.id, stream).positions)
+            ids.append(seg.id)
     if not out:
         raise TgtError(f"{corpus.path}: no segment has a {stream!r} pose stream")
-    return out
+    return (out, ids) if with_ids else out
 
 
 def train_fgd_ae_command(cfg: dict) -> None:
@@ -38,8 +41,8 @@ def train_fgd_ae_command(cfg: dict) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    motions = corpus_motions(cfg["corpus"], cfg["stream"], split="train") \
-        if _has_split(cfg["corpus"], "train") else corpus_motions(cfg["corpus"], cfg["stream"])
+    split = "train" if _has_split(cfg["corpus"], "train") else None
+    motions, ids = corpus_motions(cfg["corpus"], cfg["stream"], split=split, with_ids=True)
     fcfg = FGDConfig(window=int(cfg["window"]), stride=int(cfg["stride"]), latent=int(cfg["latent"]),
                      channels=int(cfg["channels"]), epochs=int(cfg["epochs"]), batch=int(cfg["batch"]),
                      lr=float(cfg["lr"]), seed=int(cfg["seed"]))
@@ -54,6 +57,7 @@ def train_fgd_ae_command(cfg: dict) -> None:
         fig.savefig(w.file("loss.png"), dpi=100)
         plt.close(fig)
         w.write_json("losses.json", losses)
+        w.write_json(SEGMENTS_FILE, segment_record(read_corpus(cfg["corpus"]), ids, split or "all"))
         w.counts.update(motions=len(motions), epochs=len(losses))
     print(f"trained the FGD autoencoder on {len(motions)} motions: final loss {losses[-1]:.4f} -> {cfg['out']}")
 
@@ -98,36 +102,90 @@ def system_metrics(motions: list[np.ndarray], gt: list[np.ndarray], fps: float, 
     return out
 
 
+MAIN_MEASURES = ("acceleration", "jerk", "speed_hellinger", "fgd")
+GENERATED = ("ours", "ours_paper", "random", "robot")
+SYSTEMS = ("ground_truth", "noise_floor") + GENERATED
+
+
+def eval_segments(corpus, split: str, max_segments: int) -> list:
+    """The evaluated segments: those of `split` ("all": every one) with a 3D stream, the first max_segments."""
+    segs = [s for s in corpus.segments() if (split == "all" or s.split == split) and corpus.has_poses(s.id)
+            and "3d" in corpus.streams(s.id)]
+    if not segs:
+        raise TgtError(f"{corpus.path}: no {split!r} segment with 3D motion to evaluate on")
+    return segs[: int(max_segments)] if max_segments and int(max_segments) > 0 else segs
+
+
+def noise_floor_motions(cfg: dict, n: int, seed: int, evaluated_keys: set[str]) -> tuple[list[np.ndarray], str]:
+    """Training truth for the noise-floor row: n clips (seeded) of `noise_floor_corpus` (default: the corpus the
+    FGD autoencoder was trained on, its training segments), none of them an evaluated segment."""
+    from ..heldout import corpus_keys
+
+    path, ids = cfg.get("noise_floor_corpus"), None
+    if not path and cfg.get("fgd_ae") and (Path(cfg["fgd_ae"]) / SEGMENTS_FILE).is_file():
+        rec = json.loads((Path(cfg["fgd_ae"]) / SEGMENTS_FILE).read_text())
+        path, ids = rec["corpus"], rec["segments"]
+    if not path or not Path(path).exists():
+        return [], ""
+    c = read_corpus(path)
+    if ids is None:
+        split = "train" if (c.segments_df["split"] == "train").any() else "all"
+        ids = [s.id for s in c.segments() if split == "all" or s.split == split]
+    keys = corpus_keys(c, ids)
+    ids = sorted(i for k, i in keys.items() if k not in evaluated_keys)
+    ids = [i for i in ids if c.has_poses(i) and "3d" in c.streams(i)]
+    if not ids:
+        return [], ""
+    pick = np.random.default_rng(seed).choice(len(ids), size=min(n, len(ids)), replace=False)
+    return [c.pose(ids[int(i)], "3d").positions for i in sorted(pick)], str(c.path)
+
+
 def eval_motion_command(cfg: dict) -> None:
     from tgt_dataset.speech.keyframes import audio_keyframes
 
     from ..generate import GeneratorConfig
-    from ..generate_stage import load_generator
+    from ..generate_stage import config_from, default_robot_library, load_generator
+    from ..heldout import check_held_out, corpus_keys
 
     fps = float(cfg["fps"])
     corpus = read_corpus(cfg["corpus"])
-    segs = [s for s in corpus.segments() if s.split == cfg["split"] and corpus.has_poses(s.id)
-            and "3d" in corpus.streams(s.id)]
-    if not segs:
-        raise TgtError(f"{corpus.path}: no {cfg['split']!r} segment with 3D motion to evaluate on")
-    segs = segs[: int(cfg["max_segments"])]
-    systems = [s for s in cfg["systems"] if s != "ground_truth"]
-    from ..generate_stage import default_robot_library
-
+    split = str(cfg.get("split") or "test")
+    segs = eval_segments(corpus, split, int(cfg.get("max_segments") or 0))
+    unknown = set(cfg["systems"]) - set(SYSTEMS)
+    if unknown:
+        raise TgtError(f"eval motion: unknown system(s) {', '.join(sorted(unknown))}; expected {', '.join(SYSTEMS)}")
+    systems = [s for s in cfg["systems"] if s in GENERATED]
+    # nothing evaluated may have been seen by a model or a library (their provenance says what they saw)
+    held_out = check_held_out(corpus, [s.id for s in segs], {
+        "libraries": ("libraries", cfg["libraries"]),
+        "classifier": ("classifier", cfg["classifier"] if set(systems) & {"ours", "ours_paper"} else None),
+        "word_selector": ("word_selector", cfg["word_selector"] if set(systems) & {"ours", "ours_paper"} else None),
+        "fgd_autoencoder": ("fgd_ae", cfg.get("fgd_ae"))})
     if "robot" in systems and not cfg.get("robot_library") and default_robot_library() is None:
         log.warning("no robot gesture library (../shared/realdata/robot_library absent, robot_library unset): "
                     "the robot baseline is left out")
         systems.remove("robot")
+    base = config_from(cfg)
+    configs = {"ours": base, "random": base, "robot": base,
+               "ours_paper": GeneratorConfig.preset_config("paper", fps=fps)}
+    methods = tuple({"ours_paper": "ours"}.get(s, s) for s in systems)
     gen = load_generator(cfg["libraries"], cfg["classifier"], cfg["word_selector"],
                          robot_library=cfg.get("robot_library"), encoder=cfg.get("encoder"), device="cpu",
-                         config=GeneratorConfig(fps=fps), methods=tuple(systems))
+                         config=base, methods=methods)
     fgd = FGDModel.load(cfg["fgd_ae"]) if cfg.get("fgd_ae") and Path(cfg["fgd_ae"]).exists() else None
     gt = [corpus.pose(s.id, "3d").positions for s in segs]
-    results, samples = {}, {}
+    seeds = [int(x) for x in (cfg.get("seeds") or [cfg["seed"]])]
+    floor, floor_from = ([], "")
+    if "noise_floor" in cfg["systems"]:
+        floor, floor_from = noise_floor_motions(cfg, len(segs), int(cfg["seed"]),
+                                                set(corpus_keys(corpus, [s.id for s in segs])))
+        if not floor:
+            log.warning("no training truth found for the noise-floor row (set noise_floor_corpus=<corpus>)")
+    results, spread, samples = {}, {}, {}
     from tqdm import tqdm
 
     for condition in cfg["conditions"]:
-        gen_by_sys = {s: [] for s in systems}
+        per_seed = {s: {seed: [] for seed in seeds} for s in systems}
         onsets, gt_onsets, used_gt = [], [], []
         for seg, g in tqdm(list(zip(segs, gt)), desc=f"eval {condition}", unit="clip"):
             if condition == "speech":
@@ -141,21 +199,32 @@ def eval_motion_command(cfg: dict) -> None:
             kf, _ = audio_keyframes(speech.audio, speech.sample_rate, fps=fps)
             onsets.append(kf / fps)
             used_gt.append(g)
+            analysis = gen.analyse(speech) if {"ours", "ours_paper"} & set(systems) else None
             for s in systems:
-                gen_by_sys[s].append(gen.generate(method=s, seed=int(cfg["seed"]), speech=speech).positions)
+                method = {"ours_paper": "ours"}.get(s, s)
+                for seed in seeds:
+                    per_seed[s][seed].append(gen.generate(method=method, seed=seed, speech=speech,
+                                                          config=configs[s], analysis=analysis).positions)
             if condition == "speech":
                 gt_onsets.append(kf / fps)
         if not used_gt:
-            log.warning("condition %s: no clip had speech; skipped", condition)
+            log.warning("condition %s: no clip had speech (audio_dir=%s); skipped", condition, cfg["audio_dir"])
             continue
         aligned = condition == "speech"
         res = {"ground_truth": system_metrics(used_gt, used_gt, fps, gt_onsets if aligned else None, fgd, False)}
+        sd = {"ground_truth": {k: 0.0 for k in res["ground_truth"]}}
         if aligned:
             res["ground_truth"]["cca"] = 1.0
+        if floor:
+            res["noise_floor"] = system_metrics(floor, used_gt, fps, None, fgd, False)
+            sd["noise_floor"] = {k: 0.0 for k in res["noise_floor"]}
         for s in systems:
-            res[s] = system_metrics(gen_by_sys[s], used_gt, fps, onsets, fgd, aligned)
-        results[condition] = res
-        samples[condition] = {"ground_truth": used_gt, **gen_by_sys}
+            runs = [system_metrics(per_seed[s][seed], used_gt, fps, onsets, fgd, aligned) for seed in seeds]
+            res[s] = {k: float(np.mean([r[k] for r in runs])) for k in runs[0]}
+            sd[s] = {k: float(np.std([r[k] for r in runs])) for k in runs[0]}
+        results[condition], spread[condition] = res, sd
+        samples[condition] = {"ground_truth": used_gt, **({"noise_floor": floor} if floor else {}),
+                              **{s: per_seed[s][seeds[0]] for s in systems}}
     fgd_prov = None
     if fgd is not None:
         st = read_stage(cfg["fgd_ae"])
@@ -164,9 +233,13 @@ def eval_motion_command(cfg: dict) -> None:
     with artifact_writer(cfg["out"], "eval_motion", inputs={k: cfg.get(k) for k in
                          ("corpus", "libraries", "classifier", "word_selector", "fgd_ae")},
                          config=cfg, overwrite=cfg["overwrite"]) as w:
-        w.write_json("metrics.json", {"results": results, "fgd_autoencoder": fgd_prov, "fps": fps,
-                                      "segments": [s.id for s in segs]})
-        table = report_table(results, fgd_prov)
+        w.write_json("metrics.json", {
+            "results": results, "results_sd": spread, "seeds": seeds, "fgd_autoencoder": fgd_prov, "fps": fps,
+            "split": split, "segments": [s.id for s in segs], "noise_floor_from": floor_from,
+            "held_out": {"checked": held_out, "evaluated_segments": len(segs),
+                         "note": "no evaluated segment is in any model's or library's provenance"},
+            "presets": {"ours": asdict(base), "ours_paper": asdict(configs["ours_paper"])}})
+        table = report_table(results, fgd_prov, spread if len(seeds) > 1 else None)
         plots = write_plots(w, samples, fps)
         w.file("report.md").write_text(table + "\n" + "\n".join(f"![{p}]({p})" for p in plots) + "\n")
         w.counts.update(segments=len(segs))
@@ -175,21 +248,41 @@ def eval_motion_command(cfg: dict) -> None:
 
 
 COLUMNS = [("acceleration", "accel m/s²", "{:.2f}"), ("jerk", "jerk m/s³", "{:.1f}"),
-           ("speed_hellinger", "speed Hellinger ↓", "{:.3f}"), ("fgd", "FGD ↓", "{:.2f}"),
-           ("cca", "CCA ↑", "{:.3f}"), ("beat_align", "BeatAlign ↑", "{:.3f}"),
-           ("diversity", "diversity m", "{:.3f}"), ("arm_angular_velocity", "arm ang. vel. rad/s", "{:.2f}")]
+           ("speed_hellinger", "speed Hellinger ↓", "{:.3f}"), ("fgd", "FGD ↓", "{:.1f}")]
+# Reported, but they do not separate systems on this data (docs/evaluation.md): diagnostics only
+DIAGNOSTICS = [("cca", "CCA (diag.)", "{:.3f}"), ("beat_align", "BeatAlign (diag.)", "{:.3f}"),
+               ("diversity", "diversity m", "{:.3f}"), ("arm_angular_velocity", "arm ang. vel. rad/s", "{:.2f}")]
 
 
-def report_table(results: dict, fgd_prov) -> str:
+def report_table(results: dict, fgd_prov, spread: dict | None = None) -> str:
+    """Markdown: per condition, the main measures (mean ± sd over generation seeds when given) with the
+    accel / jerk ratio to the truth, then the diagnostics."""
     lines = []
     for condition, res in results.items():
-        cols = [c for c in COLUMNS if any(c[0] in r for r in res.values())]
+        gt = res.get("ground_truth", {})
         lines += [f"### {'held-out text (TTS speech)' if condition == 'text' else 'held-out clips, their own speech'}",
-                  "", "| system | " + " | ".join(c[1] for c in cols) + " |", "|---" * (len(cols) + 1) + "|"]
-        for system, r in res.items():
-            lines.append(f"| {system} | " + " | ".join(c[2].format(r[c[0]]) if c[0] in r else "–" for c in cols)
-                         + " |")
-        lines.append("")
+                  ""]
+        for title, columns in (("", COLUMNS), ("diagnostics (they do not separate systems here)", DIAGNOSTICS)):
+            cols = [c for c in columns if any(c[0] in r for r in res.values())]
+            if not cols:
+                continue
+            if title:
+                lines += [f"*{title}*", ""]
+            extra = ["accel / truth", "jerk / truth"] if columns is COLUMNS else []
+            lines += ["| system | " + " | ".join([c[1] for c in cols] + extra) + " |",
+                      "|---" * (len(cols) + len(extra) + 1) + "|"]
+            for system, r in res.items():
+                cells = []
+                for key, _, fmt in cols:
+                    if key not in r:
+                        cells.append("–")
+                        continue
+                    sd = (spread or {}).get(condition, {}).get(system, {}).get(key)
+                    cells.append(fmt.format(r[key]) + (f" ± {fmt.format(sd)}" if sd else ""))
+                if extra:
+                    cells += [f"{r[k] / gt[k]:.2f}×" if gt.get(k) else "–" for k in ("acceleration", "jerk")]
+                lines.append(f"| {system} | " + " | ".join(cells) + " |")
+            lines.append("")
     if fgd_prov:
         lines.append(f"FGD autoencoder: {fgd_prov['path']} (sha256 {fgd_prov['sha256'][:12]}, git "
                      f"{fgd_prov['git_commit'][:10]})")

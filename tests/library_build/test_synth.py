@@ -23,7 +23,8 @@ def synth_libs(tmp_path_factory):
                        text=True, timeout=600, cwd=tmp)
     assert r.returncode == 0, r.stderr
     r = subprocess.run([str(TGT), "build-libraries", f"corpus={tmp / 'synth'}", f"out={tmp / 'libs'}",
-                        "encoder=tiny", "progress=false"], capture_output=True, text=True, timeout=600, cwd=tmp)
+                        "encoder=tiny", "progress=false", "split=all"], capture_output=True, text=True, timeout=600,
+                       cwd=tmp)  # every split: these libraries are probed, not evaluated against held-out clips
     assert r.returncode == 0, r.stderr
     return tmp / "libs", r.stdout.strip().splitlines()[-1]
 
