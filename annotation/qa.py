@@ -2,6 +2,11 @@
 the video is at hand) with the 2D skeleton over it, the 3D skeleton, the words on a timeline, each worker's
 spans and the consensus spans coloured by type. Optionally opens the viewer and writes a screenshot.
 
+The .rrd is written whole first (temporary file, then rename); `spawn=true` then opens a viewer on it, bound
+to `bind` (127.0.0.1 by default: this machine only) on `port` (0: a free one), found beside the SDK even when
+the venv is not on PATH (tgt_dataset/qa/viewer.py). A missing viewer or display is a one-line error before
+anything is written.
+
 Time in the recording is seconds from the clip start (the times workers gave). A screenshot uses the
 viewer's own `--screenshot-to` under a display (or `xvfb-run` when installed); without one, a matplotlib
 picture of the same timeline is drawn instead.
@@ -13,7 +18,6 @@ import logging
 import os
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -21,13 +25,16 @@ import pandas as pd
 
 from tgt_dataset.corpus import read_corpus
 from tgt_dataset.errors import TgtError
+from tgt_dataset.qa.viewer import (DEFAULT_BIND, ViewerStartError, check_bind, check_port, find_viewer,  # noqa: F401
+                                   open_viewer, preflight, screenshot_command, viewer_env)
 from tgt_dataset.records import GESTURE_TYPES
 from tgt_dataset.skeletons import get_skeleton
 
 log = logging.getLogger(__name__)
 
 TYPE_RGB = {"Beat": (59, 130, 246), "Imagistic": (34, 197, 94), "No-Gesture": (156, 163, 175)}
-QA_KEYS = {"corpus", "segment", "annotations", "out", "video_dir", "stream_2d", "stream_3d", "spawn", "screenshot"}
+QA_KEYS = {"corpus", "segment", "annotations", "out", "video_dir", "stream_2d", "stream_3d", "spawn", "screenshot",
+           "bind", "port"}
 from tgt_dataset.config import check_options  # noqa: E402
 
 
@@ -62,8 +69,10 @@ def span_lanes(segment, judgements: pd.DataFrame | None, gestures) -> dict[str, 
 
 
 def build_recording(out: Path, corpus, sid: str, judgements: pd.DataFrame | None, video_dir: Path | None,
-                    stream_2d: str, stream_3d: str, spawn: bool = False) -> dict:
-    """Write the .rrd; returns what was shown (counts per part)."""
+                    stream_2d: str, stream_3d: str) -> dict:
+    """Write the .rrd whole (a temporary file renamed at the end, removed on failure); returns what was shown
+    (counts per part). Open it with `open_viewer` afterwards: a viewer spawned on the stream would take the
+    stream's only sink and leave the file without its data."""
     import rerun as rr
     import rerun.blueprint as rrb
 
@@ -87,8 +96,19 @@ def build_recording(out: Path, corpus, sid: str, judgements: pd.DataFrame | None
         collapse_panels=True)
     tmp = out.with_name(f".{out.name}.tmp")
     rec.save(tmp, default_blueprint=blueprint)
-    if spawn:
-        rec.spawn(default_blueprint=blueprint)
+    try:
+        shown = _log_segment(rec, rr, seg, gestures, poses, lanes, video, stream_2d, stream_3d)
+        rec.flush()
+        rec.disconnect()
+        os.replace(tmp, out)
+    except BaseException:
+        rec.disconnect()
+        tmp.unlink(missing_ok=True)
+        raise
+    return shown
+
+
+def _log_segment(rec, rr, seg, gestures, poses, lanes, video, stream_2d, stream_3d) -> dict:
     shown = {"frames_2d": 0, "frames_3d": 0, "video": bool(video), "lanes": len(lanes), "words": len(seg.words)}
 
     rec.log("skeleton3d", rr.ViewCoordinates.RUB, static=True)  # +x speaker's left (viewer's right), +y up, +z to the camera
@@ -139,20 +159,19 @@ def build_recording(out: Path, corpus, sid: str, judgements: pd.DataFrame | None
         agree = f" agreement {g.agreement:.2f}" if np.isfinite(g.agreement) else ""
         rec.log("log", rr.TextLog(f"[{g.source}] {g.type} {g.start - seg.start:.2f}-{g.end - seg.start:.2f} s"
                                   f"{agree}{words}" + (f" ({len(g.workers)} workers)" if g.workers else "")))
-    rec.flush()
-    rec.disconnect()
-    os.replace(tmp, out)
     return shown
 
 
-def rerun_screenshot(rrd: Path, png: Path, size: str = "1600x1000", timeout_s: float = 120.0) -> bool:
-    """The viewer's own screenshot; needs a display (or xvfb-run). False when it could not be taken."""
-    exe = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
-    if not Path(exe).is_file():
+def rerun_screenshot(rrd: Path, png: Path, size: str = "1600x1000", timeout_s: float = 120.0,
+                     bind: str = DEFAULT_BIND) -> bool:
+    """The viewer's own screenshot; needs a display (or xvfb-run). False when it could not be taken.
+    The viewer serves gRPC while it renders: on `bind` (127.0.0.1) and a free port."""
+    try:
+        exe = find_viewer()
+    except TgtError:
         return False
-    cmd = [exe, "--screenshot-to", str(png), "--window-size", size, str(rrd)]
-    env = dict(os.environ)
-    env.setdefault("XDG_RUNTIME_DIR", "/tmp")
+    cmd = screenshot_command(exe, rrd, png, size, bind, headless=False)
+    env = viewer_env()
     if not (env.get("DISPLAY") or env.get("WAYLAND_DISPLAY")):
         xvfb = shutil.which("xvfb-run")
         if not xvfb:
@@ -224,6 +243,10 @@ def qa_annotations_command(cfg: dict) -> None:
     for p in [out] + ([png] if png else []):
         if p.exists() and not cfg["overwrite"]:
             raise TgtError(f"{p} already exists; pass overwrite=true to replace it")
+    bind, port = check_bind(cfg.get("bind")), check_port(cfg.get("port") or 0)
+    spawn = bool(cfg["spawn"])
+    if spawn:
+        preflight(bind, port)  # the viewer and a display exist: else one line, and nothing written
     corpus = read_corpus(cfg["corpus"])
     sid = pick_segment(corpus, str(cfg["segment"] or ""))
     judgements = None
@@ -237,12 +260,11 @@ def qa_annotations_command(cfg: dict) -> None:
             log.warning("annotations %s not found: workers' spans are not shown", ann)
     out.parent.mkdir(parents=True, exist_ok=True)
     video_dir = Path(cfg["video_dir"]) if cfg["video_dir"] not in (None, "", "null") else None
-    shown = build_recording(out, corpus, sid, judgements, video_dir, str(cfg["stream_2d"]), str(cfg["stream_3d"]),
-                            spawn=bool(cfg["spawn"]))
+    shown = build_recording(out, corpus, sid, judgements, video_dir, str(cfg["stream_2d"]), str(cfg["stream_3d"]))
     how = ""
     if png:
         png.parent.mkdir(parents=True, exist_ok=True)
-        if rerun_screenshot(out, png):
+        if rerun_screenshot(out, png, bind=bind):
             how = f", screenshot {png} (rerun)"
         else:
             seg = corpus.segment(sid)
@@ -250,3 +272,10 @@ def qa_annotations_command(cfg: dict) -> None:
             how = f", screenshot {png} (matplotlib timeline: no display for the rerun viewer)"
     print(f"wrote {out}: segment {sid}, {shown['lanes']} span lanes, {shown['words']} words, "
           f"{shown['frames_2d']} 2D and {shown['frames_3d']} 3D frames{how}")
+    if spawn:
+        try:
+            viewer = open_viewer(out, bind, port)
+        except ViewerStartError as e:
+            raise ViewerStartError(f"{out} is written, but {e}") from None
+        who = "this machine only" if viewer.bind in ("127.0.0.1", "::1") else "other machines too"
+        print(f"opened the rerun viewer (pid {viewer.pid}) on {viewer.address} ({who}), showing {out}")

@@ -10,3 +10,4 @@ beats: 12                    # beats shown, spread over keyframe counts
 no_gestures: 12              # no-gesture motions shown
 screenshot: null             # a .png path: also render the recording with the headless rerun viewer
 window_size: 1600x1000       # screenshot size in logical points
+bind: 127.0.0.1              # address the screenshot's viewer listens on while it renders (this machine only)

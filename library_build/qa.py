@@ -8,12 +8,15 @@
 
 Open with `rerun <out>.rrd`. Skeletons play on the "frame" timeline (25 fps); shorter motions hold their last
 frame. Axes are the project's (+x the speaker's left, +y up, +z forward), so a front view looks at the speakers.
+
+The .rrd is written to a temporary file renamed at the end. A screenshot runs the headless viewer, which
+serves gRPC while it renders: on `bind` (127.0.0.1 by default) and a free port (tgt_dataset/qa/viewer.py).
 """
 
 from __future__ import annotations
 
 import logging
-import shutil
+import os
 import subprocess
 from pathlib import Path
 
@@ -22,6 +25,7 @@ import numpy as np
 from tgt_dataset.errors import TgtError
 from tgt_dataset.motion.keyframes import motion_energy
 from tgt_dataset.motion.laban import LIMBS, STATES
+from tgt_dataset.qa.viewer import DEFAULT_BIND, check_bind, find_viewer, screenshot_command, viewer_env
 from tgt_dataset.skeletons import CANONICAL, CANONICAL_BONES
 
 from .library import NAMES, Libraries, load_libraries
@@ -152,7 +156,21 @@ def record_libraries(libs: Libraries, out: Path, which=NAMES, clusters: int = 12
 
     rec = rr.RecordingStream(application_id="tgt-qa-library", recording_id=f"library-{seed}")
     out.parent.mkdir(parents=True, exist_ok=True)
-    rec.save(str(out))
+    tmp = out.with_name(f".{out.name}.tmp")
+    rec.save(str(tmp))
+    try:
+        shown = _record(rec, rr, rrb, libs, which, clusters, per_cluster, beats, no_gestures, seed)
+        rec.flush()
+        rec.disconnect()
+        os.replace(tmp, out)
+    except BaseException:
+        rec.disconnect()
+        tmp.unlink(missing_ok=True)
+        raise
+    return shown
+
+
+def _record(rec, rr, rrb, libs, which, clusters, per_cluster, beats, no_gestures, seed) -> dict:
     shown, views = {}, []
     for name in which:
         if not libs.has(name):
@@ -183,8 +201,6 @@ def record_libraries(libs: Libraries, out: Path, which=NAMES, clusters: int = 12
     rest = [v for v in views if v.name != "imagistic"]
     layout = rrb.Vertical(top[0], rrb.Horizontal(*rest), row_shares=[3, 2]) if top and rest else rrb.Grid(*views)
     rec.send_blueprint(rrb.Blueprint(layout, collapse_panels=True))
-    rec.flush()
-    rec.disconnect()
     return shown
 
 
@@ -221,17 +237,20 @@ def summary_markdown(libs: Libraries) -> str:
     return "\n".join(lines) + "\n"
 
 
-def screenshot(rrd: Path, png: Path, size: str = "1600x1000", timeout: float = 120.0) -> bool:
+def screenshot(rrd: Path, png: Path, size: str = "1600x1000", timeout: float = 120.0,
+               bind: str = DEFAULT_BIND) -> bool:
     """A PNG of the recording from the rerun viewer run headless (needs a working Vulkan/GL driver, e.g. Mesa's
-    lavapipe). Returns False, with the reason logged, where the viewer cannot render here."""
-    exe = shutil.which("rerun") or str(Path(__import__("sys").executable).with_name("rerun"))
-    if not Path(exe).exists():
-        log.warning("no rerun viewer executable found: no screenshot")
+    lavapipe). Returns False, with the reason logged, where the viewer cannot render here. The viewer listens
+    on `bind` (127.0.0.1) and a free port while it renders."""
+    try:
+        exe = find_viewer()
+    except TgtError as e:
+        log.warning("%s: no screenshot", e)
         return False
     png.parent.mkdir(parents=True, exist_ok=True)
     try:
-        r = subprocess.run([exe, "--headless", "--window-size", size, "--screenshot-to", str(png), str(rrd)],
-                           capture_output=True, text=True, timeout=timeout)
+        r = subprocess.run(screenshot_command(exe, rrd, png, size, bind, headless=True), capture_output=True,
+                           text=True, timeout=timeout, env=viewer_env())
     except subprocess.TimeoutExpired:
         log.warning("rerun screenshot timed out after %.0f s", timeout)
         return False
@@ -242,7 +261,7 @@ def screenshot(rrd: Path, png: Path, size: str = "1600x1000", timeout: float = 1
 
 
 QA_KEYS = {"library", "out", "which", "clusters", "per_cluster", "beats", "no_gestures", "screenshot",
-           "window_size"}
+           "window_size", "bind"}
 from tgt_dataset.config import check_options  # noqa: E402
 
 
@@ -253,6 +272,7 @@ def qa_library_command(cfg: dict) -> None:
         raise TgtError(f"qa library: out={out} must end in .rrd")
     if out.exists() and not cfg["overwrite"]:
         raise TgtError(f"{out} already exists; pass overwrite=true to replace it")
+    bind = check_bind(cfg.get("bind"))
     which = NAMES if str(cfg["which"]) == "all" else tuple(w.strip() for w in str(cfg["which"]).split(","))
     bad = [w for w in which if w not in NAMES]
     if bad:
@@ -263,5 +283,6 @@ def qa_library_command(cfg: dict) -> None:
     shot = ""
     if cfg.get("screenshot"):
         png = Path(cfg["screenshot"])
-        shot = f", screenshot {png}" if screenshot(out, png, str(cfg["window_size"])) else ", no screenshot (see log)"
+        shot = (f", screenshot {png}" if screenshot(out, png, str(cfg["window_size"]), bind=bind)
+                else ", no screenshot (see log)")
     print(f"wrote {out}: " + ", ".join(f"{n} {k}" for k, n in shown.items()) + shot)
