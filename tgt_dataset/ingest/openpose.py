@@ -161,6 +161,7 @@ def parse_frame(obj, path, frame: int, n_body: int | None = None) -> list[dict[s
 
 
 def read_frame_file(path, frame: int, n_body: int | None = None) -> list[dict[str, np.ndarray]]:
+    sniff_text(path, "openpose_json", expect=r"[\[{]")  # size cap; binary or non-JSON refused from the first KB
     try:
         obj = json.loads(Path(path).read_bytes())
     except (json.JSONDecodeError, UnicodeDecodeError) as e:
