@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from tgt_dataset.errors import InputError, TgtError
+from tgt_dataset.input_guard import sniff_text
 from tgt_dataset.skeletons import Skeleton, get_skeleton, register_skeleton, skeleton_names
 
 BODY_SKELETONS = {25: "openpose_body25", 18: "openpose_coco18"}
