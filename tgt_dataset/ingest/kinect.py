@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from tgt_dataset.errors import InputError
+from tgt_dataset.input_guard import short, sniff_text
 
 N_JOINTS = 25
 N_FIELDS = 1 + 4 * N_JOINTS
@@ -95,6 +96,7 @@ def read_kinect_csv(path, *, drop_truncated_last: bool = True, dtype=np.float32)
     stops reading at the first short row; anywhere else a short row is an error."""
     path = Path(path)
     try:
+        sniff_text(path, "kinect_csv")  # size cap; binary data refused from the first KB
         text = path.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as e:
         raise InputError(path, f"not a text CSV ({e.reason})")
@@ -117,7 +119,7 @@ def read_kinect_csv(path, *, drop_truncated_last: bool = True, dtype=np.float32)
             stamps[r] = float(parts[0])  # ticks stay exact: they are far below 2**53
             values[r] = [float(p) for p in parts[1:]]
         except ValueError as e:
-            raise InputError(path, f"not a number ({e})", record=f"row {lineno}")
+            raise InputError(path, f"not a number ({short(e)})", record=f"row {lineno}")
     values = values.reshape(-1, N_JOINTS, 4)
     if not np.isfinite(values).all() or not np.isfinite(stamps).all():
         bad = int(np.flatnonzero(~(np.isfinite(values).all(axis=(1, 2)) & np.isfinite(stamps)))[0])
