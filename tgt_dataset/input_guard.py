@@ -133,14 +133,18 @@ def text_encoding(head: bytes) -> str | None:
     return enc
 
 
-def sniff_text(path, kind: str, *, expect: str | None = None, what: str | None = None) -> str:
+def sniff_text(path, kind: str, *, expect: str | None = None, what: str | None = None,
+               allow_empty: bool = False) -> str:
     """Check the size cap, then the first SNIFF_BYTES: refuse binary data, and, with `expect` (a regex), a
-    start that does not match it (after a BOM and leading white space). Returns the decoded first bytes."""
+    start that does not match it (after a BOM and leading white space). Returns the decoded first bytes.
+    An empty file is refused unless `allow_empty` (the reader then says what it misses)."""
     p = Path(path)
     check_size(p, kind)
     head = read_head(p)
     name = what or f"a {KIND_NAMES[kind]} file"
     if not head:
+        if allow_empty:
+            return ""
         raise InputError(p, f"empty file; expected {name}")
     enc = text_encoding(head)
     if enc is None:

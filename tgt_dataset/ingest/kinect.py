@@ -96,7 +96,7 @@ def read_kinect_csv(path, *, drop_truncated_last: bool = True, dtype=np.float32)
     stops reading at the first short row; anywhere else a short row is an error."""
     path = Path(path)
     try:
-        sniff_text(path, "kinect_csv")  # size cap; binary data refused from the first KB
+        sniff_text(path, "kinect_csv", allow_empty=True)  # size cap; binary data refused from the first KB
         text = path.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as e:
         raise InputError(path, f"not a text CSV ({e.reason})")
