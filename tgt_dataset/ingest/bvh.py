@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from tgt_dataset.errors import InputError
+from tgt_dataset.input_guard import excerpt, sniff_text
 from tgt_dataset.skeletons import Skeleton, bvh_joint_map, could_be_trunk_joint, register_skeleton, skeleton_names
 
 UNITS = {"m": 1.0, "cmu": 0.0254 / 0.45, "inch": 0.0254, "cm": 0.01, "mm": 0.001}
@@ -110,12 +111,12 @@ def parse_bvh(text: str, path="<bvh>") -> BvhMotion:
             chans = tuple(tok[2:2 + n])
             bad = [c for c in chans if c.lower() not in {f"{a}{k}" for a in "xyz" for k in ("position", "rotation")}]
             if len(chans) != n or bad:
-                raise InputError(path, f"bad CHANNELS {' '.join(tok[1:])!r}", record=where)
+                raise InputError(path, f"bad CHANNELS {excerpt(' '.join(tok[1:]), 60)}", record=where)
             channels[stack[-1]] = chans
         elif key == "MOTION":
             break
         else:
-            raise InputError(path, f"unexpected {tok[0]!r} in HIERARCHY", record=where)
+            raise InputError(path, f"unexpected {excerpt(tok[0], 40)} in HIERARCHY", record=where)
     if stack or not names:
         raise InputError(path, "HIERARCHY is incomplete (unbalanced braces or no ROOT)")
     n_frames, frame_time = None, None
@@ -162,6 +163,8 @@ def parse_bvh(text: str, path="<bvh>") -> BvhMotion:
 
 def read_bvh(path) -> BvhMotion:
     p = Path(path)
+    # size cap; binary data, or text that does not start with HIERARCHY, refused from the first KB
+    sniff_text(p, "bvh", expect=r"(?i)HIERARCHY\b", what="a BVH file (first line HIERARCHY)")
     try:
         text = p.read_text(encoding="utf-8-sig", errors="replace")
     except FileNotFoundError:

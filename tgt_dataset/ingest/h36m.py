@@ -18,12 +18,14 @@ from __future__ import annotations
 
 import math
 import re
+import zipfile
 from functools import reduce
 from pathlib import Path
 
 import numpy as np
 
 from tgt_dataset.errors import InputError
+from tgt_dataset.input_guard import cap, excerpt, short, sniff_binary
 from tgt_dataset.records import PoseSequence, Segment
 from tgt_dataset.skeletons import Skeleton, register_skeleton, skeleton_names
 
@@ -65,15 +67,40 @@ def list_jobs(input_path, params: IngestParams) -> list[Job]:
 
 
 def _load(path) -> dict[str, np.ndarray]:
+    # size cap and magic bytes (zip for .npz, \x93NUMPY for .npy) before numpy sees the file
+    sniff_binary(path, "npz", (b"PK\x03\x04", b"PK\x05\x06", b"\x93NUMPY"), "an npz or npy file")
     try:
         if str(path).endswith(".npy"):
+            _check_npy_header(path)
             return {"__array__": np.load(path, allow_pickle=False)}
+        with zipfile.ZipFile(path) as zf:  # a small file that unpacks to more than the cap (a zip bomb)
+            unpacked = sum(i.file_size for i in zf.infolist())
+        if unpacked > cap("npz"):
+            raise InputError(path, f"its arrays unpack to {unpacked / 2**30:.1f} GiB, more than the "
+                                   f"{cap('npz') / 2**30:.1f} GiB limit of npz files; refused unread")
         with np.load(path, allow_pickle=False) as z:
             return {k: z[k] for k in z.files}
     except ValueError as e:  # an object array needs pickle: refused, a download could run code
-        raise InputError(path, f"cannot read without pickle ({e})") from None
-    except (OSError, EOFError) as e:
-        raise InputError(path, f"not a readable npz/npy file ({e})") from None
+        raise InputError(path, f"cannot read without pickle ({short(e)})") from None
+    except (OSError, EOFError, zipfile.BadZipFile) as e:
+        raise InputError(path, f"not a readable npz/npy file ({short(e)})") from None
+
+
+def _check_npy_header(path) -> None:
+    """Refuse a .npy whose header declares more data than the file holds (numpy would allocate it all)."""
+    p = Path(path)
+    with open(p, "rb") as f:
+        try:
+            major, _ = np.lib.format.read_magic(f)
+            read = np.lib.format.read_array_header_1_0 if major == 1 else np.lib.format.read_array_header_2_0
+            shape, _, dtype = read(f)
+        except (ValueError, OSError, EOFError) as e:
+            raise InputError(p, f"not a readable npy header ({short(e)})") from None
+        need = math.prod(shape) * dtype.itemsize
+        have = p.stat().st_size - f.tell()
+    if need > have:
+        raise InputError(p, f"the header declares an array of shape {excerpt(shape, 60)} ({need} bytes) but the "
+                            f"file holds {have} bytes after it")
 
 
 def _points(a: np.ndarray, path, key: str, dims: int) -> tuple[np.ndarray, np.ndarray]:
@@ -106,7 +133,7 @@ def load_clips(job: Job, params: IngestParams) -> list[Clip]:
     if "__array__" in arrays:
         return [_npy_clip(job, arrays["__array__"], base_fps, params, path)]
     if "imgname" not in arrays or not ({"S", "part"} & set(arrays)):
-        raise InputError(path, f"expected keys imgname and S or part; found {sorted(arrays)}")
+        raise InputError(path, f"expected keys imgname and S or part; found {excerpt(', '.join(sorted(arrays)))}")
     names = [str(n) for n in arrays["imgname"]]
     n = len(names)
     for key in ("S", "part", "det"):
@@ -116,7 +143,7 @@ def load_clips(job: Job, params: IngestParams) -> list[Clip]:
     for i, name in enumerate(names):
         m = _IMG.match(Path(name).name)
         if not m:
-            raise InputError(path, f"image name {name!r} is not <subject>_<action>.<camera>_<frame>.<ext>",
+            raise InputError(path, f"image name {excerpt(name, 60)} is not <subject>_<action>.<camera>_<frame>.<ext>",
                              record=f"imgname[{i}]")
         groups.setdefault(m["video"], []).append((int(m["frame"]), i))
     s3 = _points(arrays["S"], path, "S", 3) if "S" in arrays else None

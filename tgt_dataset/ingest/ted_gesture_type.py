@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from tgt_dataset.errors import InputError
+from tgt_dataset.input_guard import excerpt
 from tgt_dataset.records import GestureAnnotation, GestureType, Segment, WordTiming
 from tgt_dataset.skeletons import kinect_to_canonical_axes
 
@@ -51,9 +52,11 @@ def read_release(path) -> dict[str, list]:
         raise InputError(path, f"expected a dict of {len(KEYS)} parallel lists, got {type(data).__name__}")
     missing = [k for k in KEYS if k not in data]
     if missing:
-        raise InputError(path, f"missing key(s) {', '.join(missing)}; found {', '.join(map(str, data))}")
+        raise InputError(path, f"missing key(s) {', '.join(missing)}; found {excerpt(', '.join(map(str, data)))}")
     n = len(data["gesture_id"])
     for k in KEYS:
+        if not hasattr(data[k], "__len__"):
+            raise InputError(path, f"{k!r} is a {type(data[k]).__name__}, expected a list", record=k)
         if len(data[k]) != n:
             raise InputError(path, f"list {k!r} has {len(data[k])} entries but gesture_id has {n}", record=k)
     return data
@@ -109,7 +112,7 @@ def load_clips(job: Job, params: IngestParams) -> list[Clip]:
     for i, gid in enumerate(d["gesture_id"]):
         gid = str(gid)
         if "_" not in gid:
-            raise InputError(path, f"gesture_id {gid!r} has no clip part ({{vid}}_{{clip}}_{{gesture}})",
+            raise InputError(path, f"gesture_id {excerpt(gid, 60)} has no clip part ({{vid}}_{{clip}}_{{gesture}})",
                              record=f"entry {i}")
         groups.setdefault(gid.rsplit("_", 1)[0], []).append(i)
     clips = []
@@ -143,7 +146,8 @@ def load_clips(job: Job, params: IngestParams) -> list[Clip]:
             try:
                 gtype = GestureType.parse(d["gesture_type"][i]).value
             except Exception:
-                raise InputError(path, f"unknown gesture_type {d['gesture_type'][i]!r}", record=f"entry {i}") from None
+                raise InputError(path, f"unknown gesture_type {excerpt(d['gesture_type'][i], 60)}",
+                                 record=f"entry {i}") from None
             gestures.append(GestureAnnotation(segment=sid, start=a / FPS, end=max(a, b) / FPS, type=gtype,
                                               words=remark_words(d["remark"][i]) if gtype == "Imagistic" else (),
                                               id=safe_id(str(d["gesture_id"][i])), source="ted_gesture_type"))
