@@ -2,7 +2,8 @@ defaults:
   - common
   - _self_
 # tgt eval lifter: project 3D motion through held-out virtual cameras, lift it back, print MPJPE and P-MPJPE
-# (mm, per joint and mean) beside a constant mean pose and "2D + mean depth". Last line: MPJPE <mm> P-MPJPE <mm>
+# (mm, per joint and mean) beside a constant mean pose and "2D + mean depth", MPJVE (mm/frame) and lifted/true
+# jerk and acceleration. Last line: MPJPE <mm> P-MPJPE <mm> MPJVE <mm/frame> jerk_ratio <x>
 lifter: ${work}/models/lifter  # a folder written by `tgt train lifter`
 input: ${work}/synth/corpus    # a corpus artifact (its `stream`) or a 3D file: .bvh, .csv (Kinect v2),
                                # .npz (Human3.6M); a list [a,b] scores them together
@@ -11,7 +12,13 @@ camera_seed: 20240             # held-out cameras: drawn from this seed, not the
 cameras: {}                    # override some of the lifter's training camera ranges, e.g. cameras.yaw_deg=[-10,10]
 max_poses: 20000               # evaluate at most this many poses (evenly spaced)
 max_fps: 25                    # thin high-rate mocap to about this rate first
-noisy: false                   # false: exact projected 2D (Martinez's protocol); true: the training noise
+noisy: false                   # false: exact projected 2D (Martinez's protocol), confidence 1; true: detector
+                               # noise realistic in time (the temporal lifter's training noise; the default for
+                               # a frame lifter), the same for both models
+chain: true                    # true: the whole `tgt lift` chain (2D cleaning, filters, 3D repair); false: the
+                               # network alone
+lift: {}                       # override `tgt lift` options of the chain, e.g. lift.smooth_3d=none
+chunk_frames: 250              # the motion is cut into pieces of at most this many frames, one camera each
 upper_body: false              # true: pelvis and hips hidden from the lifter (the TED upper-body mode)
 out: null                      # optional folder for metrics.json + per_joint.parquet
 xy_from_2d: null               # null: as the lifter was trained; true/false overrides (x, y of seen joints from the 2D)

@@ -16,7 +16,16 @@ outlier_sigma: 2.0             # outliers: beyond n sigma of an exponentially we
 outlier_span: 20               # ... of this span in frames ...
 outlier_min_2d: 0.25           # ... and further than this many neck-to-shoulder lengths (2D) ...
 outlier_min_3d_m: 0.06         # ... or this many metres (3D) from it
-smooth_window: 5               # Savitzky-Golay window (order 2) on the lifted 3D; 0 or 1 = off
+smooth_window: 5               # Savitzky-Golay window (order 2) of smooth_3d=savgol; 0 or 1 = off
+smooth_2d: none                # filter of the 2D before lifting: none | whittaker | one_euro | savgol
+smooth_2d_lambda: 10.0         # Whittaker smoothness of the 2D (larger = smoother; docs/lifting.md)
+smooth_3d: savgol              # filter of the lifted 3D: none | whittaker | one_euro | savgol
+smooth_3d_lambda: 10.0         # Whittaker smoothness of the 3D
+one_euro_min_cutoff: 1.0       # One-Euro: cutoff at rest, Hz ...
+one_euro_beta: 0.5             # ... raised by this per (shoulder length, or metre) per second of speed
+truth: null                    # optional corpus with the true 3D of the same segments (e.g. ${work}/synth/corpus):
+                               # report.parquet then scores each segment (MPJPE, P-MPJPE, MPJVE, jerk ratio)
+truth_stream: 3d               # its 3D stream
 batch_size: 4096               # poses per network call
 xy_from_2d: null               # null: as the lifter was trained; true/false overrides (x, y of seen joints from the 2D)
 threads: 0                     # torch CPU threads; 0 = torch's default (one per core). 1 is faster on a busy machine

@@ -8,7 +8,30 @@ out: ${work}/models/lifter   # the lifter folder: model.pt, lifter.json, loss.pn
 stream: 3d            # pose stream holding the 3D motion (any skeleton mappable to canonical)
 split_by: speaker     # speaker | video | segment: validation holds out whole speakers (or videos / segments)
 val_fraction: 0.2     # share of the speakers (videos, segments) held out for validation and early stopping
-# network (Martinez et al. 2017)
+model: frame          # frame: Martinez et al. 2017, one frame at a time | temporal: dilated temporal convolutions
+                      # over the 2D sequence (VideoPose3D-style; docs/lifting.md, docs/decisions/temporal-lifter.md)
+temporal:             # the temporal model (model=temporal)
+  receptive_field: 27   # frames each output sees: 27 | 81 | 243 (3^(blocks+1))
+  causal: false         # true: each frame from itself and the past only (online use); false: centred window
+  channels: 256         # convolution channels
+  dropout: 0.25
+  chunk: 32             # output frames per training window
+  velocity_weight: 1.0  # weight of the velocity (first difference) error in the loss
+temporal_noise:       # detector corruption of whole 2D windows (model=temporal); lengths in shoulder widths,
+                      # each window draws its own level in [0, value]
+  jitter: 0.016         # white jitter sigma (x the joint's factor: wrists 1.8, nose 0.6)
+  bias: 0.02            # slow correlated error sigma ...
+  bias_s: 0.5           # ... its correlation time, seconds
+  blur: 0.04            # elbow/wrist jitter per m/s of their speed
+  drop_rate: 0.02       # per frame and joint: a dropout burst starts (elbows, wrists, hips, head, nose) ...
+  drop_len: 3.0         # ... mean length, frames
+  face_drop_prob: 0.25  # head or nose missing for a whole window
+  swap_rate: 0.005      # per frame: a brief left/right swap starts (arms; 30% the whole body) ...
+  swap_len: 1.8         # ... mean length, frames
+  absent_rate: 0.003    # per frame: a burst of frames without the speaker starts
+  upper_body_prob: 0.3  # legs out of frame for the window
+  clean_prob: 0.1       # windows left exact with confidence 1
+# network (Martinez et al. 2017; model=frame)
 hidden: 1024          # units per layer
 blocks: 2             # residual blocks of 2 x [Linear + BatchNorm + ReLU + Dropout]
 dropout: 0.5

@@ -35,7 +35,12 @@ def test_eval_on_real_kinect_runs(realdata, tiny_lifter):
     res = evaluate_lifter(lifter, clips, max_poses=300)
     assert "nose" not in res.joints and "l_wrist" in res.joints
     for m in res.mpjpe_mm:
-        assert 5 < res.mpjpe_mm[m] < 1000 and res.p_mpjpe_mm[m] <= res.mpjpe_mm[m] + 1e-6
+        assert 5 < res.mpjpe_mm[m] < 1000
+        # the similarity fit minimises squared error, not the mean norm: for a constant pose it can be worse
+        if m != "mean pose":
+            assert res.p_mpjpe_mm[m] <= res.mpjpe_mm[m] + 1e-6, (m, res.mpjpe_mm, res.p_mpjpe_mm)
+        assert np.isfinite(res.mpjve_mm[m]) and res.mpjve_mm[m] > 0
+    assert res.jerk_ratio["mean pose"] == 0.0 and res.true_jerk > 0
 
 
 @pytest.mark.slow

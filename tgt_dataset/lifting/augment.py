@@ -167,3 +167,60 @@ def augment_poses(poses: np.ndarray, rng: np.random.Generator, aug: Augment) -> 
     if aug.joint_offset_m > 0:
         p = offset_joints(p, rng, aug.joint_offset_m)
     return p
+
+
+def augment_sequences(windows: np.ndarray, rng: np.random.Generator, aug: Augment) -> np.ndarray:
+    """Vary root-relative pose windows (B, T, 13, 3) with one draw per window, so each stays a plausible
+    motion: mirror, body and bone proportions, a constant extra rotation of each arm about the shoulder
+    (and of the forearm about the elbow), lean, joint placement. `free_arm_prob` (a new static arm pose) is
+    not used: it would freeze the arm."""
+    w = np.array(windows, dtype=np.float64, copy=True)
+    b, t = w.shape[:2]
+    if b == 0 or t == 0:
+        return w
+
+    def rep(a):  # per-window values -> per frame
+        return np.repeat(a, t, axis=0)
+
+    if aug.neck_back_m:
+        w[:, :, [J("neck"), J("head"), J("nose")], 2] -= aug.neck_back_m
+    flip = rng.random(b) < aug.mirror_prob
+    w[flip] = mirror(w[flip].reshape(-1, CANONICAL.n_joints, 3)).reshape(-1, t, CANONICAL.n_joints, 3)
+    p = w.reshape(b * t, CANONICAL.n_joints, 3)
+    if aug.bone_scale > 0 or aug.trunk_scale > 0 or aug.body_scale > 0:
+        f = np.ones((b, CANONICAL.n_joints))
+        for groups, amount in ((LIMB_GROUPS, aug.bone_scale), (TRUNK_GROUPS, aug.trunk_scale)):
+            for group in groups:
+                g = rng.uniform(1 - amount, 1 + amount, size=b)
+                for name in group:
+                    f[:, J(name)] = g
+        f *= rng.uniform(1 - aug.body_scale, 1 + aug.body_scale, size=(b, 1))
+        p = scale_bones(p, rep(f))
+    p = p.reshape(b, t, CANONICAL.n_joints, 3)
+    for side in ("l", "r"):
+        sel = np.flatnonzero(rng.random(b) < aug.arm_prob)
+        if not len(sel) or (aug.arm_deg <= 0 and aug.forearm_deg <= 0):
+            continue
+        sub = p[sel]
+        _rotate_windows(sub, [J(f"{side}_elbow"), J(f"{side}_wrist")], J(f"{side}_shoulder"),
+                        _random_rotations(rng, len(sel), aug.arm_deg))
+        _rotate_windows(sub, [J(f"{side}_wrist")], J(f"{side}_elbow"), _random_rotations(rng, len(sel), aug.forearm_deg))
+        p[sel] = sub
+    if aug.lean_deg > 0:
+        pitch = rotation_matrices(np.tile([1.0, 0.0, 0.0], (b, 1)), np.radians(rng.uniform(-1, 1, b) * aug.lean_deg))
+        roll = rotation_matrices(np.tile([0.0, 0.0, 1.0], (b, 1)), np.radians(rng.uniform(-1, 1, b) * aug.lean_deg))
+        upper = [J(x) for x in CANONICAL.joint_names if x not in ("pelvis", "l_hip", "r_hip")]
+        _rotate_windows(p, upper, J("pelvis"), pitch @ roll)
+    p = p.reshape(b * t, CANONICAL.n_joints, 3)
+    if aug.joint_offset_m > 0:
+        off = offset_joints(np.zeros((b, CANONICAL.n_joints, 3)), rng, aug.joint_offset_m)
+        p = p + rep(off)
+    return p.reshape(b, t, CANONICAL.n_joints, 3)
+
+
+def _rotate_windows(w: np.ndarray, joints, pivot: int, rot: np.ndarray) -> None:
+    """In place: windows (B, T, 13, 3), `joints` turned about `pivot` by one rotation (B, 3, 3) per window."""
+    rel = w[:, :, joints] - w[:, :, pivot][:, :, None]
+    b, t, n, _ = rel.shape
+    w[:, :, joints] = np.matmul(rel.reshape(b, t * n, 3), rot.transpose(0, 2, 1)).reshape(b, t, n, 3) \
+        + w[:, :, pivot][:, :, None]

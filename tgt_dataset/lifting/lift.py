@@ -8,11 +8,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from tgt_dataset.errors import TgtError
-from tgt_dataset.ingest.clean import interpolate_gaps, outlier_mask, savgol_smooth
+from tgt_dataset.ingest.clean import interpolate_gaps, outlier_mask
 from tgt_dataset.skeletons import canonical_map_matrix, get_skeleton, to_canonical
 
 from .data import IN_IDX, J, upper_body_mode
 from .model import Lifter
+from .smoothing import apply_filter
 
 LIFTABLE_SKELETONS = ("openpose_body25", "openpose_coco18", "yoon_8", "canonical")
 OBSERVED_2D = np.concatenate([IN_IDX, [J("neck")]])  # joints the network sees (spine is derived)
@@ -27,8 +28,20 @@ class LiftParams:
     outlier_span: int = 20
     outlier_min_2d: float = 0.25  # ... and the jump must exceed this many neck-to-shoulder lengths
     outlier_min_3d_m: float = 0.06  # ... or this many metres in 3D
-    smooth_window: int = 5  # Savitzky-Golay on the 3D (order 2); 0 or 1 turns it off
+    smooth_window: int = 5  # Savitzky-Golay window (order 2) of smooth_3d=savgol
+    smooth_2d: str = "none"  # filter of the 2D before lifting: none | whittaker | one_euro | savgol
+    smooth_2d_lambda: float = 10.0  # Whittaker smoothness of the 2D (frames; larger = smoother)
+    smooth_3d: str = "savgol"  # filter of the lifted 3D: none | whittaker | one_euro | savgol
+    smooth_3d_lambda: float = 10.0  # Whittaker smoothness of the 3D
+    one_euro_min_cutoff: float = 1.0  # One-Euro: cutoff at rest, Hz ...
+    one_euro_beta: float = 0.5  # ... raised by this per (shoulder length or metre) per second of speed
     batch_size: int = 4096
+
+    def __post_init__(self):
+        from .smoothing import FILTERS
+        for k in ("smooth_2d", "smooth_3d"):
+            if getattr(self, k) not in FILTERS:
+                raise TgtError(f"lift: {k} must be one of {', '.join(FILTERS)}, got {getattr(self, k)!r}")
 
 
 @dataclass(frozen=True)
@@ -78,8 +91,8 @@ def _shoulder_length(uv: np.ndarray) -> float:
     return float(np.nanmedian(d)) if np.isfinite(d).any() else float("nan")
 
 
-def lift_clip(lifter: Lifter, uv: np.ndarray, confidence: np.ndarray | None, params: LiftParams = LiftParams()
-              ) -> LiftResult:
+def lift_clip(lifter: Lifter, uv: np.ndarray, confidence: np.ndarray | None, params: LiftParams = LiftParams(),
+              fps: float = 25.0) -> LiftResult:
     """Canonical 2D (T, 13, 2) px + confidence (T, 13) -> 3D and a report (filled joints, outliers,
     reprojection error)."""
     uv = np.array(uv, dtype=np.float64, copy=True)
@@ -95,17 +108,29 @@ def lift_clip(lifter: Lifter, uv: np.ndarray, confidence: np.ndarray | None, par
     min_dev = params.outlier_min_2d * unit if np.isfinite(unit) else 0.0
     out2d = outlier_mask(uv, params.outlier_sigma, params.outlier_span, min_dev)
     uv[out2d] = np.nan
-    uv_filled, _ = interpolate_gaps(uv, params.max_gap)
-    uv_filled = uv_filled.astype(np.float64)
-    uv_net, upper = upper_body_mode(uv_filled, np.where(observed, conf, 0.0), params.upper_body_threshold)
+    seen_conf = np.where(observed & ~out2d, conf, 0.0)
+    if params.smooth_2d != "none":
+        scale = unit if np.isfinite(unit) and unit > 0 else 1.0
+        sm = apply_filter(params.smooth_2d, uv / scale, fps, seen_conf, params.smooth_2d_lambda,
+                          params.smooth_window, params.one_euro_min_cutoff, params.one_euro_beta) * scale
+        uv = np.where(np.isnan(uv), np.nan, sm)  # filtered where seen; gaps as before
+    if lifter.temporal:
+        # the temporal network was trained on gappy 2D with a missing mask: no interpolation
+        uv_net, upper = upper_body_mode(uv, seen_conf, params.upper_body_threshold)
+    else:
+        uv_filled, _ = interpolate_gaps(uv, params.max_gap)
+        uv_net, upper = upper_body_mode(uv_filled.astype(np.float64), seen_conf, params.upper_body_threshold)
 
-    # The normaliser needs the neck and one shoulder, or both shoulders (their midpoint stands in for the neck).
+    # The normaliser needs the neck and one shoulder, or both shoulders (their midpoint stands in for the neck);
+    # the temporal model needs that in some frame of the clip and lifts every frame.
     has_neck = ~np.isnan(uv_net[:, J("neck")]).any(-1)
     n_shoulders = (~np.isnan(uv_net[:, [J("l_shoulder"), J("r_shoulder")]]).any(-1)).sum(-1)
     ok = (has_neck & (n_shoulders >= 1)) | (n_shoulders == 2)
+    if lifter.temporal and ok.any():
+        ok = np.ones(t, bool)
     pose = np.full((t, 13, 3), np.nan)
     if ok.any():
-        pose[ok] = lifter.predict(uv_net[ok], params.batch_size)
+        pose = lifter.predict_sequence(uv_net, np.where(np.isnan(uv_net).any(-1), 0.0, conf), params.batch_size)
 
     # 3D repair: outliers replaced by interpolation, then light smoothing.
     out3d = outlier_mask(pose, params.outlier_sigma, params.outlier_span, params.outlier_min_3d_m)
@@ -113,13 +138,17 @@ def lift_clip(lifter: Lifter, uv: np.ndarray, confidence: np.ndarray | None, par
     pose[out3d] = np.nan
     pose, _ = interpolate_gaps(pose, max(params.max_gap, 2))
     pose = pose.astype(np.float64)
-    if params.smooth_window > 2 and t >= params.smooth_window:
-        pose = savgol_smooth(pose, params.smooth_window, 2).astype(np.float64)
-    pose[:, J("pelvis")] = np.where(np.isnan(pose[:, J("pelvis")]), np.nan, 0.0)
-
     direct = observed & ~out2d
     if upper:
         direct[:, [J("pelvis"), J("l_hip"), J("r_hip")]] = False
+    if params.smooth_3d != "none":
+        w3 = np.where(direct, np.maximum(conf, 0.1), 0.1)  # joints without a 2D observation count a little
+        lost = np.isnan(pose).any(-1)
+        pose = apply_filter(params.smooth_3d, pose, fps, w3, params.smooth_3d_lambda, params.smooth_window,
+                            params.one_euro_min_cutoff, params.one_euro_beta)
+        pose[lost] = np.nan  # filters do not invent lost frames
+    pose[:, J("pelvis")] = np.where(np.isnan(pose[:, J("pelvis")]), np.nan, 0.0)
+
     filled = ~direct
     filled[:, J("spine")] = filled[:, J("pelvis")] | filled[:, J("neck")]
     filled |= out3d

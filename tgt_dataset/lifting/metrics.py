@@ -69,3 +69,38 @@ class _quiet:
 
     def __exit__(self, *a):
         self._w.__exit__(*a)
+
+
+# -- motion measures (what per-frame errors do not see: jitter) ---------------------------------------------
+def mpjve(pred: np.ndarray, gt: np.ndarray, mask: np.ndarray | None = None) -> float:
+    """Mean per-joint velocity error (Pavllo et al. 2019): the mean L2 norm of the difference of the first
+    time differences, metres per frame, over (frame pair, joint) where both frames are scored. One clip."""
+    ok = _valid(pred, gt, mask)
+    both = ok[1:] & ok[:-1]
+    if not both.any():
+        return float("nan")
+    dv = np.diff(np.nan_to_num(pred.astype(np.float64)), axis=0) - np.diff(np.nan_to_num(gt.astype(np.float64)), axis=0)
+    return float(np.linalg.norm(dv, axis=-1)[both].mean())
+
+
+def derivative_norm(x: np.ndarray, fps: float, order: int) -> tuple[float, int]:
+    """Sum of the L2 norms of the order-th time difference times fps^order (m/s^order for metres), over joints
+    and frames where every sample it needs is finite, and how many there are. (T, J, 3) -> (sum, count)."""
+    x = np.asarray(x, dtype=np.float64)
+    if len(x) <= order:
+        return 0.0, 0
+    d = np.diff(x, n=order, axis=0)
+    n = np.linalg.norm(d, axis=-1) * float(fps) ** order
+    ok = np.isfinite(n)
+    return float(n[ok].sum()), int(ok.sum())
+
+
+def mean_jerk(x: np.ndarray, fps: float) -> float:
+    """Mean L2 norm of the third difference x fps^3 over joints and frames (m/s^3), as docs/evaluation.md."""
+    s, n = derivative_norm(x, fps, 3)
+    return s / n if n else float("nan")
+
+
+def mean_acceleration(x: np.ndarray, fps: float) -> float:
+    s, n = derivative_norm(x, fps, 2)
+    return s / n if n else float("nan")

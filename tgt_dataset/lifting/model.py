@@ -16,12 +16,15 @@ from torch import nn
 
 from tgt_dataset.errors import InputError, TgtError
 
-from .data import (INPUT_JOINTS, OUT_IDX, OUTPUT_JOINTS, Standardiser, backproject_2d, full_pose, keep_2d_xy,
+from .data import (J, INPUT_JOINTS, OUT_IDX, OUTPUT_JOINTS, Standardiser, backproject_2d, full_pose, keep_2d_xy,
                    network_inputs)
 
 WEIGHTS_FILE = "model.pt"
+J_NECK, J_LS, J_RS = J("neck"), J("l_shoulder"), J("r_shoulder")
 CONFIG_FILE = "lifter.json"
 FORMAT_VERSION = 1
+FRAME, TEMPORAL = "martinez2017", "temporal"  # lifter.json "model"
+MODELS = (FRAME, TEMPORAL)
 
 
 def _dense(n_in: int, n_out: int, dropout: float) -> list[nn.Module]:
@@ -77,7 +80,10 @@ def n_parameters(net: nn.Module) -> int:
 def flops_per_frame(net: nn.Module) -> int:
     """Multiply-adds of the linear layers counted as 2 FLOPs (batch norm, ReLU and the residual adds,
     under 0.1% of the total, are left out)."""
-    return sum(2 * m.in_features * m.out_features for m in net.modules() if isinstance(m, nn.Linear))
+    lin = sum(2 * m.in_features * m.out_features for m in net.modules() if isinstance(m, nn.Linear))
+    conv = sum(2 * m.in_channels * m.out_channels * m.kernel_size[0] for m in net.modules()
+               if isinstance(m, nn.Conv1d))  # per output frame of a long sequence
+    return lin + conv
 
 
 def resolve_device(name: str) -> torch.device:
@@ -99,7 +105,10 @@ class Lifter:
 
     def __init__(self, net: LifterNet, standardiser: Standardiser, arch: dict, trained_outputs: list[bool],
                  mean_pose: np.ndarray, residual: bool = False, device: torch.device = torch.device("cpu"),
-                 extras: dict | None = None, xy_from_2d: bool = False):
+                 extras: dict | None = None, xy_from_2d: bool = False, model: str = FRAME):
+        if model not in MODELS:
+            raise TgtError(f"unknown lifter model {model!r}; expected one of {', '.join(MODELS)}")
+        self.model = model
         self.net = net.to(device).eval()
         self.standardiser = standardiser
         self.arch = dict(arch)
@@ -116,6 +125,20 @@ class Lifter:
         arch = {"n_in": 2 * len(INPUT_JOINTS), "n_out": 3 * len(OUTPUT_JOINTS), "hidden": int(hidden),
                 "blocks": int(blocks), "dropout": float(dropout), "linear_skip": bool(linear_skip)}
         return cls(LifterNet(**arch), standardiser, arch, trained_outputs, mean_pose, residual, device)
+
+    @classmethod
+    def new_temporal(cls, tparams, standardiser: Standardiser, trained_outputs, mean_pose: np.ndarray,
+                     residual: bool, device: torch.device) -> "Lifter":
+        from .temporal import N_FEATURES, TemporalNet
+        arch = {"n_in": N_FEATURES, "n_out": 3 * len(OUTPUT_JOINTS), "channels": int(tparams.channels),
+                "receptive_field": int(tparams.receptive_field), "dropout": float(tparams.dropout),
+                "causal": bool(tparams.causal)}
+        return cls(TemporalNet(**arch), standardiser, arch, trained_outputs, mean_pose, residual, device,
+                   model=TEMPORAL)
+
+    @property
+    def temporal(self) -> bool:
+        return self.model == TEMPORAL
 
     def base(self, uv: np.ndarray) -> np.ndarray:
         """What the network's output is added to: the 2D back-projection (residual) or zero."""
@@ -145,9 +168,40 @@ class Lifter:
         pose[:, OUT_IDX[~self.trained_outputs]] = np.nan
         return pose
 
+    @torch.no_grad()
+    def predict_sequence(self, uv: np.ndarray, confidence: np.ndarray | None = None, batch_size: int = 4096
+                         ) -> np.ndarray:
+        """One clip (T, 13, 2) px with NaN for missing + confidence (T, 13) -> (T, 13, 3). The frame model
+        lifts each frame that has a neck-to-shoulder length (others NaN); the temporal model lifts the
+        sequence (every frame, missing ones from their context)."""
+        uv = np.asarray(uv, dtype=np.float64)
+        if not self.temporal:
+            n_sh = (~np.isnan(uv[:, [J_LS, J_RS]]).any(-1)).sum(-1)
+            ok = ((~np.isnan(uv[:, J_NECK]).any(-1)) & (n_sh >= 1)) | (n_sh == 2)
+            pose = np.full(uv.shape[:2] + (3,), np.nan)
+            if ok.any():
+                pose[ok] = self.predict(uv[ok], batch_size)
+            return pose
+        from .temporal import backproject_norm, pad_features, temporal_features
+        rf, causal = self.arch["receptive_field"], self.arch["causal"]
+        feats, norm = temporal_features(uv, confidence, self.standardiser, rf)
+        x = torch.from_numpy(np.ascontiguousarray(pad_features(feats, rf, causal).T[None])).to(self.device)
+        self.net.eval()
+        flat = self.net(x)[0].T.float().cpu().numpy()
+        pose = full_pose(self.standardiser.decode(flat.astype(np.float64)))
+        if self.residual:
+            pose += backproject_norm(norm, self.mean_pose)
+        if self.xy_from_2d:
+            n_sh = (~np.isnan(uv[:, [J_LS, J_RS]]).any(-1)).sum(-1)
+            ok = ((~np.isnan(uv[:, J_NECK]).any(-1)) & (n_sh >= 1)) | (n_sh == 2)
+            if ok.any():
+                pose[ok] = keep_2d_xy(pose[ok], uv[ok], self.mean_pose)
+        pose[:, OUT_IDX[~self.trained_outputs]] = np.nan
+        return pose
+
     # -- files ------------------------------------------------------------------------------------------
     def config_dict(self) -> dict:
-        return {"format_version": FORMAT_VERSION, "model": "martinez2017", "arch": self.arch,
+        return {"format_version": FORMAT_VERSION, "model": self.model, "arch": self.arch,
                 "input_joints": list(INPUT_JOINTS), "output_joints": list(OUTPUT_JOINTS),
                 "trained_outputs": self.trained_outputs.tolist(), "skeleton": "canonical",
                 "input": "image_px, neck origin, unit mean neck-to-shoulder length, then z-scored",
@@ -182,7 +236,17 @@ class Lifter:
         except (ValueError, KeyError, TypeError) as e:
             raise InputError(cfg_path, f"malformed lifter config ({type(e).__name__}: {e})")
         dev = device if isinstance(device, torch.device) else resolve_device(device)
-        net = LifterNet(**arch)
+        model = cfg.get("model", FRAME)
+        if model not in MODELS:
+            raise InputError(cfg_path, f"unknown model {model!r}, expected one of {', '.join(MODELS)}")
+        try:
+            if model == TEMPORAL:
+                from .temporal import TemporalNet
+                net = TemporalNet(**arch)
+            else:
+                net = LifterNet(**arch)
+        except TypeError as e:
+            raise InputError(cfg_path, f"arch does not fit the {model} model ({e})")
         try:
             net.load_state_dict(torch.load(w_path, map_location="cpu", weights_only=True))
         except (RuntimeError, OSError, ValueError) as e:
@@ -192,5 +256,5 @@ class Lifter:
                                                                "output_joints", "trained_outputs", "skeleton",
                                                                "input", "output", "normalisation",
                                                                "residual", "mean_pose", "xy_from_2d"}}
-        return cls(net, std, arch, cfg["trained_outputs"], mean_pose, residual, dev, extras, xy_from_2d)
+        return cls(net, std, arch, cfg["trained_outputs"], mean_pose, residual, dev, extras, xy_from_2d, model)
 

@@ -18,13 +18,14 @@ from tgt_dataset.errors import TgtError
 from tgt_dataset.records import PoseSequence
 
 from .augment import Augment
-from .cameras import CameraRanges
-from .data import NO_NOISE, Noise, complete_canonical, read_motion_corpus, split_clips
+from .cameras import CameraRanges, known_fields
+from .data import Noise, complete_canonical, read_motion_corpus, split_clips
 from .evaluate import EvalResult, evaluate_lifter, format_table, read_eval_motion
 from .export import kinect_csv
 from .lift import LiftParams, canonical_2d, lift_clip
-from .metrics import p_mpjpe
+from .metrics import mean_acceleration, mean_jerk, mpjpe, mpjve, p_mpjpe
 from .model import Lifter, flops_per_frame, n_parameters
+from .temporal import NO_TEMPORAL_NOISE, TemporalNoise, TemporalParams, train_temporal
 from .train import TrainParams, plot_history, train_lifter
 
 log = logging.getLogger(__name__)
@@ -55,7 +56,8 @@ def _paths(value) -> list[Path]:
 
 
 # -- train lifter -------------------------------------------------------------------------------------------
-TRAIN_KEYS = {"data", "out", "stream", "split_by", "val_fraction", "cameras", "noise", "augment", "threads"} | \
+TRAIN_KEYS = {"data", "out", "stream", "split_by", "val_fraction", "cameras", "noise", "augment", "threads",
+              "model", "temporal", "temporal_noise"} | \
     {f.name for f in fields(TrainParams) if f.name not in ("seed", "device")}
 
 
@@ -69,19 +71,44 @@ def train_params(cfg: dict) -> TrainParams:
     return TrainParams(seed=int(cfg["seed"]), device=str(cfg["device"]), **vals)
 
 
+def temporal_params(d: dict | None) -> TemporalParams:
+    d = known_fields(TemporalParams, d, "temporal option")
+    base = TemporalParams()
+    vals = {k: (bool(v) if isinstance(getattr(base, k), bool) else type(getattr(base, k))(v)) for k, v in d.items()}
+    return TemporalParams(**vals)
+
+
+def read_training_motion(path: Path, stream: str, split_by: str) -> list:
+    """A corpus artifact's 3D stream, or real 3D motion files (a .bvh / Kinect .csv / Human3.6M .npz file or a
+    folder of them; each file is its own group for the train/validation split)."""
+    p = Path(path)
+    if p.is_dir() and (p / "_stage.json").is_file():
+        return read_motion_corpus(p, stream, group_by=split_by)
+    return read_eval_motion(p, stream)
+
+
 def run_train_lifter(data: list[Path], out: Path, params: TrainParams, ranges: CameraRanges, noise: Noise,
                      augment: Augment, stream: str = "3d", split_by: str = "speaker", val_fraction: float = 0.2,
-                     config: dict | None = None, overwrite: bool = False, progress: bool = True) -> dict:
-    """Train a lifter on the 3D streams of corpus artifacts and write it to `out`; returns the history."""
+                     config: dict | None = None, overwrite: bool = False, progress: bool = True,
+                     model: str = "frame", tparams: TemporalParams | None = None,
+                     tnoise: TemporalNoise | None = None) -> dict:
+    """Train a lifter on the 3D streams of corpus artifacts and/or real 3D motion files and write it to
+    `out`; returns the history. model: frame (Martinez et al.) | temporal (dilated temporal convolutions)."""
     if not data:
-        raise TgtError("train lifter: data= names no corpus (give one or more 3D corpus folders)")
+        raise TgtError("train lifter: data= names no corpus (give one or more 3D corpus folders or mocap files)")
+    if model not in ("frame", "temporal"):
+        raise TgtError(f"train lifter: model must be frame or temporal, got {model!r}")
     check_can_write(out, overwrite)
-    clips = [c for d in data for c in read_motion_corpus(d, stream, group_by=split_by)]
+    clips = [c for d in data for c in read_training_motion(d, stream, split_by)]
     train, val = split_clips(clips, val_fraction, params.seed)
     if not val:
         raise TgtError("train lifter: nothing left for validation; add data or lower val_fraction")
     t0 = time.perf_counter()
-    lifter, history = train_lifter(train, val, params, ranges, noise, augment, progress=progress)
+    if model == "temporal":
+        lifter, history = train_temporal(train, val, params, tparams or TemporalParams(), ranges,
+                                         tnoise or TemporalNoise(), augment, progress=progress)
+    else:
+        lifter, history = train_lifter(train, val, params, ranges, noise, augment, progress=progress)
     history["train_seconds"] = time.perf_counter() - t0
     lifter.extras["data"] = {"corpora": [str(d) for d in data], "stream": stream, "split_by": split_by,
                              "train_groups": sorted({c.group for c in train}),
@@ -111,13 +138,18 @@ def train_lifter_command(cfg: dict) -> None:
         data=_paths(cfg["data"]), out=out, params=train_params(cfg),
         ranges=CameraRanges.from_dict(cfg["cameras"]), noise=Noise.from_dict(cfg["noise"]),
         augment=Augment.from_dict(cfg["augment"]), stream=str(cfg["stream"]), split_by=str(cfg["split_by"]),
-        val_fraction=float(cfg["val_fraction"]), config=cfg, overwrite=bool(cfg["overwrite"]))
+        val_fraction=float(cfg["val_fraction"]), config=cfg, overwrite=bool(cfg["overwrite"]),
+        model=str(cfg["model"]), tparams=temporal_params(cfg["temporal"]),
+        tnoise=TemporalNoise.from_dict(cfg["temporal_noise"]))
+    print(f"model {cfg['model']}" + (f", receptive field {temporal_params(cfg['temporal']).receptive_field} frames"
+                                     if cfg["model"] == "temporal" else ""))
     print(f"trained lifter: {h['parameters']:,} parameters, best val MPJPE {h['best_val_mpjpe_mm']:.1f} mm at "
           f"epoch {h['best_epoch']} of {len(h['epoch'])} ({h['train_seconds']:.0f} s) -> {out}")
 
 
 # -- lift ---------------------------------------------------------------------------------------------------
-LIFT_KEYS = {"corpus", "lifter", "out", "stream", "kinect", "kinect_depth_m", "threads", "xy_from_2d"} | \
+LIFT_KEYS = {"corpus", "lifter", "out", "stream", "kinect", "kinect_depth_m", "threads", "xy_from_2d", "truth",
+             "truth_stream"} | \
     {f.name for f in fields(LiftParams)}
 
 
@@ -125,16 +157,70 @@ def lift_params(cfg: dict) -> LiftParams:
     return LiftParams(**{f.name: type(getattr(LiftParams(), f.name))(cfg[f.name]) for f in fields(LiftParams)})
 
 
-def _truth_p_mpjpe_mm(truth: PoseSequence | None, lifted: np.ndarray) -> float:
-    """P-MPJPE (mm) against a 3D stream that came with the corpus (e.g. the synthetic ground truth)."""
-    if truth is None or truth.dims != 3 or truth.n_frames != len(lifted):
-        return float("nan")
+def align_truth(truth: PoseSequence | None, lifted: PoseSequence) -> tuple[np.ndarray, np.ndarray, slice] | None:
+    """The 3D truth (root-relative canonical, hip-centre root as the lifter's) on the lifted frames: (truth
+    positions, measured, slice of the lifted frames it covers), matched by start time; None when there is no
+    3D truth at the same frame rate."""
+    if truth is None or truth.dims != 3 or abs(truth.fps - lifted.fps) > 1e-6:
+        return None
     from tgt_dataset.skeletons import to_canonical
+
+    from .data import hip_centre_root
     p = truth.positions if truth.skeleton == "canonical" else to_canonical(truth.positions, truth.skeleton)
     gt, measured = complete_canonical(p)
+    gt = hip_centre_root(gt)
     gt = gt - gt[:, :1]
-    val, _ = p_mpjpe(lifted.astype(np.float64), gt, measured)
-    return 1000.0 * val
+    off = int(round((lifted.start - truth.start) * lifted.fps))  # lifted frame 0 is truth frame `off`
+    a0, a1 = max(0, -off), min(lifted.n_frames, truth.n_frames - off)
+    if a1 - a0 < 2:
+        return None
+    return gt[a0 + off:a1 + off], measured[a0 + off:a1 + off], slice(a0, a1)
+
+
+def truth_scores(truth: PoseSequence | None, lifted: PoseSequence) -> dict:
+    """Per-segment comparison with a 3D truth: MPJPE (pelvis-aligned, no other alignment), P-MPJPE, MPJVE
+    (mm/frame), mean jerk and acceleration of both (m/s^3, m/s^2, over the joints both have). NaN without
+    a truth."""
+    keys = ("truth_mpjpe_mm", "truth_p_mpjpe_mm", "truth_mpjve_mm", "truth_frames", "jerk", "jerk_true",
+            "jerk_ratio", "accel", "accel_true", "accel_ratio")
+    al = align_truth(truth, lifted)
+    if al is None:
+        return {k: (0 if k == "truth_frames" else float("nan")) for k in keys}
+    gt, measured, sl = al
+    pred = lifted.positions[sl].astype(np.float64)
+    mask = measured & np.isfinite(pred).all(-1)
+    both_pred = np.where(mask[..., None], pred, np.nan)
+    both_gt = np.where(mask[..., None], gt, np.nan)
+    out = {"truth_mpjpe_mm": 1000.0 * mpjpe(pred, gt, mask)[0], "truth_p_mpjpe_mm": 1000.0 * p_mpjpe(pred, gt, mask)[0],
+           "truth_mpjve_mm": 1000.0 * mpjve(pred, gt, mask), "truth_frames": int(len(gt))}
+    for name, fn in (("jerk", mean_jerk), ("accel", mean_acceleration)):
+        a, b = fn(both_pred, lifted.fps), fn(both_gt, lifted.fps)
+        out[name], out[f"{name}_true"] = a, b
+        out[f"{name}_ratio"] = a / b if b > 0 else float("nan")
+    return out
+
+
+def truth_summary(report: pd.DataFrame) -> str | None:
+    """One line: lifted vs true 3D over the segments that have a truth (means over segments; ratios of the
+    mean jerk and acceleration)."""
+    r = report[report.get("truth_frames", pd.Series(0, index=report.index)) > 0] if len(report) else report
+    if not len(r):
+        return None
+    return (f"lifted vs true 3D ({len(r)} segments): MPJPE {r['truth_mpjpe_mm'].mean():.1f} mm, "
+            f"P-MPJPE {r['truth_p_mpjpe_mm'].mean():.1f} mm, MPJVE {r['truth_mpjve_mm'].mean():.2f} mm/frame, "
+            f"jerk {r['jerk'].mean():.1f} vs {r['jerk_true'].mean():.1f} m/s^3 "
+            f"(ratio {r['jerk'].mean() / r['jerk_true'].mean():.2f}), "
+            f"acceleration {r['accel'].mean():.2f} vs {r['accel_true'].mean():.2f} m/s^2 "
+            f"(ratio {r['accel'].mean() / r['accel_true'].mean():.2f})")
+
+
+def print_truth_summary(corpus3d: Path) -> None:
+    """The demo's line for a lifted corpus (its report.parquet)."""
+    path = Path(corpus3d) / "report.parquet"
+    if path.is_file():
+        line = truth_summary(pd.read_parquet(path))
+        if line:
+            print(line)
 
 
 def load_lifter(lifter_dir: Path, device: str = "auto", xy_from_2d: bool | None = None) -> Lifter:
@@ -146,10 +232,15 @@ def load_lifter(lifter_dir: Path, device: str = "auto", xy_from_2d: bool | None 
 
 def run_lift(corpus_dir: Path, lifter_dir: Path, out: Path, params: LiftParams, stream: str = "2d",
              kinect: bool = True, kinect_depth_m: float = 2.5, device: str = "auto", config: dict | None = None,
-             overwrite: bool = False, progress: bool = True, xy_from_2d: bool | None = None) -> pd.DataFrame:
-    """Lift every segment's 2D stream; write a corpus with "3d" added, report.parquet and Kinect CSVs."""
+             overwrite: bool = False, progress: bool = True, xy_from_2d: bool | None = None,
+             truth_dir: Path | None = None, truth_stream: str = "3d") -> pd.DataFrame:
+    """Lift every segment's 2D stream; write a corpus with "3d" added, report.parquet and Kinect CSVs. The
+    report scores each segment against its true 3D where there is one: the corpus's own "3d" stream, or
+    `truth_dir`'s `truth_stream` for the same segment id (e.g. the synthetic corpus's ground truth)."""
     check_can_write(out, overwrite)
     corpus = read_corpus(corpus_dir)
+    truth_corpus = read_corpus(truth_dir) if truth_dir else None
+    truth_ids = {sg.id for sg in truth_corpus.segments()} if truth_corpus is not None else set()
     lifter = load_lifter(lifter_dir, device, xy_from_2d)
     data = corpus.load()
     rows = []
@@ -162,19 +253,24 @@ def run_lift(corpus_dir: Path, lifter_dir: Path, out: Path, params: LiftParams, 
         if seq.dims != 2:
             raise TgtError(f"{corpus.path}: segment {seg.id!r} stream {stream!r} is {seq.dims}D, expected 2D")
         uv, conf = canonical_2d(seq.positions, seq.confidence, seq.skeleton)
-        res = lift_clip(lifter, uv, conf, params)
+        res = lift_clip(lifter, uv, conf, params, fps=seq.fps)
         truth = streams.pop("3d", None)
         if truth is not None:
             streams[INPUT_STREAM_KEPT_AS] = truth
-        streams["3d"] = PoseSequence(res.positions, seq.fps, "canonical", "root_rel_m", start=seq.start,
-                                     confidence=res.confidence, filled=res.filled)
-        rows.append({"segment": seg.id, **res.report, "truth_p_mpjpe_mm": _truth_p_mpjpe_mm(truth, res.positions)})
+        if truth_corpus is not None and seg.id in truth_ids and truth_corpus.has_poses(seg.id) \
+                and truth_stream in truth_corpus.streams(seg.id):
+            truth = truth_corpus.pose(seg.id, truth_stream)
+        lifted = PoseSequence(res.positions, seq.fps, "canonical", "root_rel_m", start=seq.start,
+                              confidence=res.confidence, filled=res.filled)
+        streams["3d"] = lifted
+        rows.append({"segment": seg.id, **res.report, **truth_scores(truth, lifted)})
         if kinect:
             kinect_files[seg.id] = kinect_csv(res.positions, res.filled, seq.fps, kinect_depth_m)
     if not rows:
         raise TgtError(f"{corpus.path}: no segment has a 2D pose stream {stream!r} to lift")
     report = pd.DataFrame(rows)
-    with artifact_writer(out, "lift", inputs={"corpus": corpus.path, "lifter": lifter_dir}, config=config or {},
+    with artifact_writer(out, "lift", inputs={"corpus": corpus.path, "lifter": lifter_dir,
+                                            **({"truth": truth_corpus.path} if truth_corpus is not None else {})}, config=config or {},
                          overwrite=overwrite) as w:
         write_corpus(w, CorpusData(data.segments, data.poses, data.gestures, data.fps))
         w.write_table("report", report)
@@ -192,29 +288,43 @@ def lift_command(cfg: dict) -> None:
     rep = run_lift(Path(cfg["corpus"]), Path(cfg["lifter"]), out, lift_params(cfg), stream=str(cfg["stream"]),
                    kinect=bool(cfg["kinect"]), kinect_depth_m=float(cfg["kinect_depth_m"]),
                    device=str(cfg["device"]), config=cfg, overwrite=bool(cfg["overwrite"]),
-                   xy_from_2d=cfg["xy_from_2d"])
+                   xy_from_2d=cfg["xy_from_2d"], truth_dir=Path(cfg["truth"]) if cfg["truth"] else None,
+                   truth_stream=str(cfg["truth_stream"]))
     reproj = rep["reprojection_px"].mean()
+    line = truth_summary(rep)
+    if line:
+        print(line)
     print(f"lifted {len(rep)} segments, {int(rep['frames'].sum())} frames ({int(rep['upper_body'].sum())} upper-body), "
           f"{rep['filled_fraction'].mean():.1%} joints filled, reprojection {reproj:.1f} px -> {out}")
 
 
 # -- eval lifter --------------------------------------------------------------------------------------------
 EVAL_KEYS = {"lifter", "input", "stream", "camera_seed", "max_poses", "max_fps", "noisy", "upper_body",
-             "cameras", "out", "threads", "xy_from_2d"}
+             "cameras", "out", "threads", "xy_from_2d", "chain", "lift", "chunk_frames"}
+
+
+def lift_params_from(overrides: dict | None) -> LiftParams:
+    """LiftParams defaults (those of configs/lift.yaml) with some overridden."""
+    d = known_fields(LiftParams, overrides, "lift option")
+    base = LiftParams()
+    return LiftParams(**{k: type(getattr(base, k))(v) for k, v in d.items()})
 
 
 def run_eval_lifter(lifter_dir: Path, inputs: list[Path], stream: str = "3d", camera_seed: int = 20240,
                     max_poses: int = 20000, max_fps: float = 25.0, noisy: bool = False, upper_body: bool = False,
-                    cameras: dict | None = None, device: str = "auto", xy_from_2d: bool | None = None
-                    ) -> EvalResult:
-    """Held-out cameras (same ranges as in training unless `cameras` overrides some) on the given motion."""
+                    cameras: dict | None = None, device: str = "auto", xy_from_2d: bool | None = None,
+                    chain: bool = True, lift: dict | None = None, chunk_frames: int = 250) -> EvalResult:
+    """Held-out cameras (same ranges as in training unless `cameras` overrides some) on the given motion;
+    noisy: the temporal detector noise (the lifter's own training noise if it is temporal, else the default),
+    for both models alike."""
     lifter = load_lifter(lifter_dir, device, xy_from_2d)
     trained = lifter.extras.get("train", {})
     ranges = CameraRanges.from_dict({**trained.get("cameras", {}), **(cameras or {})})
-    noise = Noise.from_dict(trained.get("noise")) if noisy else NO_NOISE
+    noise = TemporalNoise.from_dict(trained.get("temporal_noise")) if noisy else NO_TEMPORAL_NOISE
     clips = [c for p in inputs for c in read_eval_motion(p, stream)]
     return evaluate_lifter(lifter, clips, ranges, noise, seed=camera_seed, max_poses=max_poses, max_fps=max_fps,
-                           upper_body=upper_body)
+                           upper_body=upper_body, lift_params=lift_params_from(lift) if chain else None,
+                           chunk_frames=chunk_frames)
 
 
 def eval_lifter_command(cfg: dict) -> None:
@@ -226,9 +336,11 @@ def eval_lifter_command(cfg: dict) -> None:
     res = run_eval_lifter(Path(cfg["lifter"]), inputs, stream=str(cfg["stream"]), camera_seed=int(cfg["camera_seed"]),
                           max_poses=int(cfg["max_poses"]), max_fps=float(cfg["max_fps"]), noisy=bool(cfg["noisy"]),
                           upper_body=bool(cfg["upper_body"]), cameras=cfg["cameras"], device=str(cfg["device"]),
-                          xy_from_2d=cfg["xy_from_2d"])
+                          xy_from_2d=cfg["xy_from_2d"], chain=bool(cfg["chain"]), lift=cfg["lift"],
+                          chunk_frames=int(cfg["chunk_frames"]))
     print(f"{res.poses} poses from {res.clips} clip(s), held-out cameras (seed {cfg['camera_seed']}), "
-          f"{'detector-like noisy' if cfg['noisy'] else 'exact'} 2D{', upper-body mode' if cfg['upper_body'] else ''}")
+          f"{'detector-like noisy' if cfg['noisy'] else 'exact'} 2D{', upper-body mode' if cfg['upper_body'] else ''}, "
+          f"{'the tgt lift chain (filters, repair)' if cfg['chain'] else 'the network alone'}")
     print(format_table(res))
     if cfg.get("out"):
         out = Path(cfg["out"])
@@ -237,9 +349,14 @@ def eval_lifter_command(cfg: dict) -> None:
                                                           **{f"input{i}": p for i, p in enumerate(inputs)}},
                              config=cfg, overwrite=bool(cfg["overwrite"])) as w:
             w.write_json("metrics.json", {"mpjpe_mm": res.mpjpe_mm, "p_mpjpe_mm": res.p_mpjpe_mm,
+                                          "mpjve_mm": res.mpjve_mm, "jerk_ratio": res.jerk_ratio,
+                                          "accel_ratio": res.accel_ratio, "true_jerk": res.true_jerk,
+                                          "true_accel": res.true_accel,
                                           "joints": list(res.joints), "poses": res.poses, "clips": res.clips})
             w.write_table("per_joint", pd.DataFrame(
                 [{"joint": j, "method": m, "mpjpe_mm": float(res.per_joint_mpjpe_mm[m][i]),
                   "p_mpjpe_mm": float(res.per_joint_p_mpjpe_mm[m][i])}
                  for m in res.mpjpe_mm for i, j in enumerate(res.joints)]))
+    print(f"MPJVE {res.mpjve_mm['lifter']:.2f} mm/frame, jerk ratio {res.jerk_ratio['lifter']:.2f}, "
+          f"acceleration ratio {res.accel_ratio['lifter']:.2f} (lifted / true)")
     print(f"MPJPE {res.mpjpe_mm['lifter']:.1f} P-MPJPE {res.p_mpjpe_mm['lifter']:.1f}")
