@@ -3,8 +3,10 @@ and renamed into place, so a failed stage leaves nothing half-written; never ove
 
 from __future__ import annotations
 
+import errno
 import io
 import json
+import logging
 import os
 import shutil
 import uuid
@@ -15,8 +17,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .errors import ArtifactExistsError, InputError
+from .errors import ArtifactExistsError, InputError, TgtError
+from .interrupts import signals_deferred
 from .provenance import STAGE_FILE, file_manifest, stage_record
+
+log = logging.getLogger(__name__)
 
 _ZIP_EPOCH = (1980, 1, 1, 0, 0, 0)
 
@@ -92,36 +97,127 @@ class ArtifactWriter:
         return p
 
 
-def check_can_write(out, overwrite: bool) -> Path:
-    out = Path(out)
-    if out.exists() and not overwrite:
-        raise ArtifactExistsError(out)
+def _input_paths(inputs: dict | None) -> list[Path]:
+    """Every path named in a stage's inputs (values may be a path, a list of paths, or None)."""
+    out = []
+    for v in (inputs or {}).values():
+        for item in (v if isinstance(v, (list, tuple)) else [v]):
+            if isinstance(item, (str, os.PathLike)) and str(item) not in ("", "null", "None"):
+                out.append(Path(item).expanduser().resolve())
     return out
+
+
+def _foreign_files(out: Path) -> list[str]:
+    """Files in an artifact folder that its `_stage.json` does not list (so a tgt stage did not write them)."""
+    try:
+        listed = set(json.loads((out / STAGE_FILE).read_text()).get("files", {}))
+    except (OSError, ValueError, AttributeError):
+        return ["<unreadable " + STAGE_FILE + ">"]
+    foreign = []
+    for p in sorted(out.rglob("*")):
+        if p.is_dir() and not p.is_symlink():
+            continue
+        rel = p.relative_to(out).as_posix()
+        # nested artifacts (synth's corpus/) carry their own _stage.json, which the manifest leaves out
+        if rel not in listed and p.name != STAGE_FILE:
+            foreign.append(rel)
+    return foreign
+
+
+def check_can_write(out, overwrite: bool, inputs: dict | None = None) -> Path:
+    """Refuse to write `out` when that could lose something the user had.
+
+    Without overwrite an existing `out` is refused. With it, `out` is replaced only when it is an artifact folder
+    a tgt stage wrote (it carries `_stage.json` and no file that manifest does not list), and never when it is
+    one of the stage's inputs or a folder above one."""
+    out = Path(out)
+    target = out.expanduser().resolve()
+    for inp in _input_paths(inputs):
+        if inp == target or target in inp.parents:
+            raise TgtError(f"out={out} {'is' if inp == target else 'holds'} the input {inp}; refusing to write "
+                           "there (overwrite=true never replaces an input); choose another out=")
+    if not (out.exists() or out.is_symlink()):
+        return out
+    if not overwrite:
+        raise ArtifactExistsError(out)
+    if out.is_symlink() or not out.is_dir():
+        raise TgtError(f"out={out} is {'a link' if out.is_symlink() else 'a file'}, not an artifact folder a tgt "
+                       "stage wrote; overwrite=true only replaces such folders: remove it yourself or choose another out=")
+    if not (out / STAGE_FILE).is_file():
+        if not any(out.iterdir()):
+            return out  # an empty folder holds nothing to lose
+        raise TgtError(f"out={out} is a folder that no tgt stage wrote (no {STAGE_FILE}); overwrite=true only "
+                       "replaces artifact folders: choose another out= or empty it yourself")
+    foreign = _foreign_files(out)
+    if foreign:
+        more = f" and {len(foreign) - 3} more" if len(foreign) > 3 else ""
+        raise TgtError(f"out={out} holds files its {STAGE_FILE} does not list ({', '.join(foreign[:3])}{more}); "
+                       "overwrite=true would delete them: move them away or choose another out=")
+    return out
+
+
+_NOT_WRITABLE = (errno.EACCES, errno.EPERM, errno.EROFS)
+
+
+def _not_writable(path, e: OSError | None = None) -> TgtError:
+    why = os.strerror(e.errno) if e is not None and e.errno else "permission denied"
+    return TgtError(f"cannot write into {path}: {why.lower()} (choose an out= in a folder you can write)")
 
 
 @contextmanager
 def artifact_writer(out, stage: str, *, inputs: dict | None = None, config: dict | None = None,
                     overwrite: bool = False):
     """Yield an ArtifactWriter; on success write `_stage.json` and rename into `out`; on error remove all."""
-    out = check_can_write(out, overwrite).resolve()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.parent / f".{out.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
-    tmp.mkdir()
+    out = check_can_write(out, overwrite, inputs).resolve()
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        if not os.access(out.parent, os.W_OK | os.X_OK):
+            raise _not_writable(out.parent)
+        _remove_stale_temporaries(out)
+        tmp = out.parent / f".{out.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+        tmp.mkdir()
+    except OSError as e:
+        if e.errno in _NOT_WRITABLE:
+            raise _not_writable(e.filename or out.parent, e) from e
+        raise
     writer = ArtifactWriter(tmp, stage)
     try:
         yield writer
         record = stage_record(stage, inputs or {}, config or {}, writer.counts, file_manifest(tmp))
         write_json(tmp / STAGE_FILE, record)
         if out.exists():
+            check_can_write(out, overwrite, inputs)  # again: the folder may have changed while the stage ran
             old = out.parent / f".{out.name}.old-{uuid.uuid4().hex[:8]}"
             os.replace(out, old)
             os.replace(tmp, out)
             shutil.rmtree(old, ignore_errors=True)
         else:
             os.replace(tmp, out)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+    except BaseException as e:
+        with signals_deferred():  # a second Ctrl-C must not stop the clean-up half way
+            shutil.rmtree(tmp, ignore_errors=True)
+        if isinstance(e, OSError) and e.errno in _NOT_WRITABLE:
+            raise _not_writable(e.filename or out.parent, e) from e
         raise
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _remove_stale_temporaries(out: Path) -> None:
+    """Remove `.<name>.tmp-<pid>-*` folders of processes that no longer run (killed with SIGKILL, power loss)."""
+    for p in out.parent.glob(f".{out.name}.tmp-*-*"):
+        pid = p.name[len(f".{out.name}.tmp-"):].split("-")[0]
+        if pid.isdigit() and int(pid) != os.getpid() and not _pid_alive(int(pid)) and p.is_dir():
+            log.info("removing %s, left by an earlier run that was killed", p)
+            shutil.rmtree(p, ignore_errors=True)
 
 
 def read_stage(path) -> dict:

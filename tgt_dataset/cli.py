@@ -8,10 +8,12 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import logging
+import re
 import sys
 from pathlib import Path
 
 from .errors import TgtError
+from .interrupts import Terminated, handle_sigterm, ignore_signals
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
 
@@ -109,13 +111,37 @@ def split_argv(argv: list[str]) -> tuple[str, list[str], bool, bool]:
         elif tok.startswith("-"):
             raise TgtError(f"unknown option {tok!r}; overrides are key=value")
         elif "=" in tok:
-            overrides.append(tok)
+            overrides.append(as_typed(tok))
         elif positional_key:
-            overrides.append(f"{positional_key}={tok}")
+            overrides.append(as_typed(f"{positional_key}={tok}"))
         else:
             raise TgtError(f"unexpected argument {tok!r}; overrides are key=value")
         i += 1
     return command, overrides, print_cfg, show_help
+
+
+def _parses_as_one_value(override: str) -> bool:
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    try:
+        parsed = OverridesParser.create().parse_override(override)
+    except Exception:  # hydra raises its own and antlr's errors for text outside its grammar
+        return False
+    return not parsed.is_sweep_override()
+
+
+def as_typed(override: str) -> str:
+    """`key=value` as a person types it -> an override hydra reads as that one value.
+
+    Hydra's grammar reads `text=Hello, world.` as a sweep over two values and refuses `out=my talks (2)`,
+    `it's` or non-ASCII letters unless quoted; tgt never sweeps, so a value that is not one hydra value on its
+    own is quoted whole. Lists (`[a,b]`), dicts, numbers, booleans and already-quoted values are left to hydra."""
+    key, _, value = override.partition("=")
+    if not value or value[0] in "[{" or _parses_as_one_value(override):
+        return override
+    # inside hydra's quotes only a quote, and backslashes right before one, need escaping
+    escaped = re.sub(r"(\\*)'", lambda m: m.group(1) * 2 + "\\'", value)
+    escaped = re.sub(r"(\\+)$", lambda m: m.group(1) * 2, escaped)
+    return f"{key}='{escaped}'"
 
 
 def compose_config(config_name: str, overrides: list[str]) -> dict:
@@ -155,14 +181,21 @@ def run(argv: list[str]) -> int:
     return 0
 
 
+MAX_MESSAGE_CHARS = 600
+
+
 def _one_line(e: BaseException) -> str:
-    text = str(e).strip() or type(e).__name__
+    """One bounded line, whatever the exception carries (a reader may quote a whole hostile file)."""
+    text = str(e)[: 4 * MAX_MESSAGE_CHARS].strip() or type(e).__name__
     lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
-    return lines[0] if len(lines) == 1 else "; ".join(lines[:2])
+    line = lines[0] if len(lines) == 1 else "; ".join(lines[:2])
+    line = "".join(c if c.isprintable() else "\\x%02x" % ord(c) if ord(c) < 256 else "?" for c in line)
+    return line if len(line) <= MAX_MESSAGE_CHARS else line[: MAX_MESSAGE_CHARS - 15] + " ... (cut here)"
 
 
 def main(argv: list[str] | None = None) -> None:
     argv = sys.argv[1:] if argv is None else argv
+    handle_sigterm()
     try:
         from hydra.errors import HydraException
         from omegaconf.errors import OmegaConfBaseException
@@ -179,8 +212,13 @@ def main(argv: list[str] | None = None) -> None:
     except FileNotFoundError as e:
         print(f"tgt: error: file not found: {e.filename or e}", file=sys.stderr)
         code = 1
+    except Terminated:
+        ignore_signals()  # the clean-up is done: a further signal must not turn the exit into a traceback
+        print("tgt: terminated (SIGTERM); nothing half-written was left", file=sys.stderr)
+        code = 143
     except KeyboardInterrupt:
-        print("tgt: interrupted", file=sys.stderr)
+        ignore_signals()
+        print("tgt: interrupted; nothing half-written was left", file=sys.stderr)
         code = 130
     sys.exit(code)
 

@@ -57,12 +57,12 @@ def ingest(source: str, input_path, out, params: IngestParams, *, workers: int =
         raise TgtError(f"on_error={on_error!r}; expected raise or skip")
     if source not in SOURCES:
         raise TgtError(f"unknown source {source!r}; expected one of {', '.join(SOURCES)}")
-    check_can_write(out, overwrite)
+    inputs = {"input": input_path, "words": params.words, "audio": params.audio}
+    check_can_write(out, overwrite, inputs)
     if not Path(input_path).exists():
         raise TgtError(f"input {input_path} does not exist")
     jobs = adapter(source).list_jobs(input_path, params)
     log.info("%s: %d job(s) from %s", source, len(jobs), input_path)
-    inputs = {"input": input_path, "words": params.words, "audio": params.audio}
     with artifact_writer(out, "ingest", inputs=inputs, config=config or {}, overwrite=overwrite) as w:
         fn = partial(run_job, params=params, out_dir=str(w.path))
         results = []
