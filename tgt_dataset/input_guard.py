@@ -36,6 +36,7 @@ CAPS = {
     "words_json": 128 * MB,
     "textgrid": 128 * MB,
     "json": 128 * MB,
+    "stage_json": 16 * MB,  # an artifact's _stage.json (a few kB; its file manifest grows with the files)
     "mturk_csv": 256 * MB,
     "kinect_csv": 512 * MB,
     "bvh": 512 * MB,
@@ -44,7 +45,7 @@ CAPS = {
 }
 # What each kind is called in messages.
 KIND_NAMES = {"openpose_json": "OpenPose JSON frame", "words_json": "word-timing JSON", "textgrid": "TextGrid",
-              "json": "JSON", "mturk_csv": "MTurk results CSV", "kinect_csv": "Kinect CSV", "bvh": "BVH",
+              "json": "JSON", "stage_json": "_stage.json", "mturk_csv": "MTurk results CSV", "kinect_csv": "Kinect CSV", "bvh": "BVH",
               "npz": "npz/npy", "pickle": "pickle"}
 
 _BOMS = ((b"\xef\xbb\xbf", "utf-8-sig"), (b"\xff\xfe", "utf-16-le"), (b"\xfe\xff", "utf-16-be"))
