@@ -447,10 +447,11 @@ def read_openpose_folder(folder, *, name: str | None = None, max_jump: float = 1
         layout, evidence = keypoints, f"{LAYOUT_LABELS[keypoints]}: keypoints={keypoints}"
         neck, eyes = _layout_votes(np.array(everyone))
         nn, ne = int(neck.sum()), int(eyes.sum())
-        if n_body == 25 and (ne if keypoints == "body25" else nn) > LAYOUT_MIN_SHARE * max(nn + ne, 1):
-            other = "BODY_25B's eyes beside the nose" if keypoints == "body25" else "BODY_25's neck between the shoulders"
-            notes.append(f"keypoints={keypoints} given, but {max(nn, ne)} of {nn + ne} people show {other} "
-                         "at points 1-2")
+        against = nn if keypoints == "body25b" else ne
+        if against > LAYOUT_MIN_SHARE * max(nn + ne, 1):
+            other = "a neck between the shoulders at point 1" if keypoints == "body25b" else \
+                "eyes beside the nose at points 1-2 (BODY_25B)"
+            notes.append(f"keypoints={keypoints} given, but {against} of {nn + ne} people show {other}")
     notes.insert(0, f"keypoints: {evidence}" + ("; neck and mid-hip derived from the shoulders and hips"
                                                 if layout == "body25b" else ""))
     if layout in NATIVE_SKELETON:
