@@ -10,6 +10,8 @@ import importlib.util
 import logging
 import re
 import sys
+import warnings
+from contextlib import contextmanager
 from pathlib import Path
 
 from .errors import TgtError
@@ -177,8 +179,28 @@ def run(argv: list[str]) -> int:
     logging.basicConfig(level=getattr(logging, str(cfg.get("log_level", "INFO")).upper(), logging.INFO),
                         format="%(levelname).1s %(name)s: %(message)s")
     module, func = handler.split(":")
-    getattr(importlib.import_module(module), func)(cfg)
+    with numeric_warnings_logged():
+        getattr(importlib.import_module(module), func)(cfg)
     return 0
+
+
+@contextmanager
+def numeric_warnings_logged():
+    """numpy's RuntimeWarnings (a mean of an empty slice on a one-frame clip, 0/0 in a ratio) go to the debug
+    log, one line each, instead of the console: the stages turn such values into NaN on purpose and report
+    them. `log_level=DEBUG` shows them; other warnings still reach the console."""
+    numeric = logging.getLogger("tgt.numeric_warnings")
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, RuntimeWarning):
+            numeric.debug("%s:%d: %s", filename, lineno, message)
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show
+        yield
 
 
 MAX_MESSAGE_CHARS = 600

@@ -49,3 +49,19 @@ def test_one_line_is_bounded_and_printable():
     line = _one_line(e)
     assert len(line) <= MAX_MESSAGE_CHARS and "\n" not in line and "\x00" not in line
     assert line.startswith("bad file: \\x00")
+
+
+def test_numeric_warnings_go_to_the_debug_log_not_the_console():
+    """In a fresh interpreter (pytest records warnings itself): what reaches stderr at INFO and at DEBUG."""
+    script = (
+        "import logging, sys, warnings, numpy as np\n"
+        "from tgt_dataset.cli import numeric_warnings_logged\n"
+        "logging.basicConfig(level=getattr(logging, sys.argv[1]))\n"
+        "with numeric_warnings_logged():\n"
+        "    np.mean(np.array([]))\n"  # a one-frame clip's velocity: an empty mean
+        "    warnings.warn('a user-facing warning', UserWarning)\n")
+    info = subprocess.run([sys.executable, "-c", script, "INFO"], capture_output=True, text=True, timeout=60)
+    debug = subprocess.run([sys.executable, "-c", script, "DEBUG"], capture_output=True, text=True, timeout=60)
+    assert info.returncode == 0 and debug.returncode == 0, info.stderr
+    assert "Mean of empty slice" not in info.stderr and "a user-facing warning" in info.stderr
+    assert "Mean of empty slice" in debug.stderr
