@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 
 from tgt_dataset.errors import InputError
+from tgt_dataset.input_guard import excerpt, short, sniff_text
 
 from .mturk import Batch, answer_fields, assignments, read_batch
 from .spans import frame_agreement, parse_answer, spans_from_records
@@ -28,12 +29,13 @@ ATTENTION_PREFIX = "attn_"
 def read_attention_gold(path) -> dict[str, list]:
     """clip id -> gold spans (docs/formats/mturk-hit.md)."""
     p = Path(path)
-    try:
-        obj = json.loads(p.read_text())
-    except FileNotFoundError:
+    if not p.is_file():
         raise InputError(p, "attention gold file is missing")
+    sniff_text(p, "json", expect=r"\{", what="an attention gold JSON object")  # size cap, binary refused
+    try:
+        obj = json.loads(p.read_text(encoding="utf-8-sig"))
     except ValueError as e:
-        raise InputError(p, f"invalid JSON ({e})")
+        raise InputError(p, f"invalid JSON ({short(e)})")
     if not isinstance(obj, dict):
         raise InputError(p, "expected an object: clip id -> list of spans")
     out = {}
@@ -41,7 +43,7 @@ def read_attention_gold(path) -> dict[str, list]:
         try:
             out[str(clip)] = spans_from_records(spans)
         except (KeyError, TypeError, ValueError, Exception) as e:  # GestureType.parse raises TgtError
-            raise InputError(p, f"clip {clip!r}: spans need start, end, type ({e})")
+            raise InputError(p, f"clip {excerpt(clip, 40)}: spans need start, end, type ({short(e)})")
     return out
 
 
@@ -62,6 +64,9 @@ def build_judgements(batch: Batch, gold: dict[str, list] | None, answer_field: s
         notes.append(f"{batch.short_rows} of {len(t)} rows were shorter than the header (padded with blanks)")
     if batch.index_column:
         notes.append("a leading pandas index column was dropped")
+    if batch.truncated:
+        notes.append(f"the file looks cut in the middle of its last row (line {batch.truncated}): the row is kept "
+                     "as read; its answer may be incomplete")
     col = f"Answer.{answer_field}"
     hit_batch = col in t.columns
     if not hit_batch:

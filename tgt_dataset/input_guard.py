@@ -223,7 +223,9 @@ def _str(value) -> str:
     return s
 
 
-_MD_SPECIAL = re.compile(r"([\\`*_\[\]|~])")
+# Markdown punctuation that could format or break a table; `_` only where it could start or end emphasis
+# (between two letters or digits it is literal in CommonMark, so `work_time` stays as written).
+_MD_SPECIAL = re.compile(r"([\\`*\[\]|~]|(?<![^\W_])_|_(?![^\W_]))")
 
 
 def md_escape(value, n: int | None = 200) -> str:

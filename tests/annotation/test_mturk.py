@@ -238,3 +238,26 @@ def test_docs_give_the_import_attention_default_of_the_config():
     default = row.split("|")[2]
     assert re.search(rf"\b{cfg['attention_min_agreement']}\b", default), row
     assert cfg["attention_rule"] in row
+
+
+def test_import_report_notes_a_cut_last_row(tmp_path):
+    from annotation.judgements import import_results
+    from annotation.workers import FilterParams
+
+    p = tmp_path / "b.csv"
+    p.write_text("HITId,AssignmentId,WorkerId,AssignmentStatus,WorkTimeInSeconds,Input.clip_id,Answer.annotation\n"
+                 'H1,A1,W1,Submitted,30,c1,"[]"\nH1,A2,W2,Submitted,30,c1,"[{""start')
+    _, _, report, s = import_results(p, None, FilterParams())
+    assert s["assignments"] == 2
+    assert "cut" in report and "line 3" in report
+
+
+def test_attention_gold_that_is_binary_is_refused_unread(tmp_path):
+    from annotation.judgements import read_attention_gold
+
+    p = tmp_path / "attention_gold.json"
+    with open(p, "wb") as f:
+        f.truncate(30 * 2**20)
+    with pytest.raises(InputError, match="attention_gold.json: binary data") as e:
+        read_attention_gold(p)
+    assert len(str(e.value)) < 200 + len(str(p))
