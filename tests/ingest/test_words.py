@@ -274,3 +274,17 @@ def test_json_that_is_not_json_is_refused_before_parsing(tmp_path):
     f.write_text("<html><body>404 Not Found</body></html>" + " " * 10_000)
     with pytest.raises(InputError, match=r"g.json: not a word-timing JSON file; it starts '<html>"):
         read_word_file(f)
+
+
+def test_ingest_report_escapes_what_came_from_files():
+    from tgt_dataset.ingest.report import report_markdown
+
+    rows = [{"segment": "", "video": "v<b>1", "kept": False, "reasons": [], "flags": [], "notes": [], "frames": 0,
+             "words": 0, "stats": "{}", "sources": [], "error": "x.json: not JSON; it starts '<script>alert(1)'"},
+            {"segment": "s|1", "video": "v", "kept": True, "reasons": [], "flags": ["too_small: 3 <img src=x>"],
+             "notes": ["word <script> | cell"], "frames": 3, "words": 1, "stats": "{}", "sources": [], "error": ""}]
+    md = report_markdown(rows, source="gentle", input_path="in<put>", reject=False, cleaned=False)
+    assert "<script>" not in md and "<img" not in md and "<b>" not in md and "<put>" not in md
+    assert "&lt;script&gt;" in md
+    row = next(ln for ln in md.splitlines() if ln.startswith("| s"))
+    assert row.count("|") - row.count("\\|") == 7  # the cells' `|` do not add columns

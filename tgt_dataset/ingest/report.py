@@ -9,6 +9,8 @@ from collections import Counter
 import numpy as np
 import pandas as pd
 
+from tgt_dataset.input_guard import md_escape
+
 REPORT_COLUMNS = ["segment", "video", "kept", "reasons", "flags", "notes", "frames", "words", "stats", "sources",
                   "error"]
 
@@ -52,7 +54,8 @@ def report_markdown(rows: list[dict], *, source: str, input_path: str, reject: b
     kept = [r for r in rows if r["kept"]]
     errors = [r for r in rows if r["error"]]
     rejected = [r for r in rows if not r["kept"] and not r["error"]]
-    lines = [f"# Ingest report: {source}", "", f"input: `{input_path}`", "",
+    e = md_escape  # what came from the files (paths, ids, notes, error messages) cannot format or break the page
+    lines = [f"# Ingest report: {e(source)}", "", f"input: {e(input_path, None)}", "",
              f"- kept: {len(kept)} segment(s), {sum(r['frames'] for r in kept)} frames, "
              f"{sum(r['words'] for r in kept)} words",
              f"- rejected: {len(rejected)} clip(s); unreadable: {len(errors)} file(s)",
@@ -61,15 +64,15 @@ def report_markdown(rows: list[dict], *, source: str, input_path: str, reject: b
     counts = Counter(reason.split(":")[0] for r in rows for reason in r["flags"])
     if counts:
         lines += ["## Filters failed", "", "| filter | clips |", "|---|---|"]
-        lines += [f"| {k} | {v} |" for k, v in counts.most_common()]
+        lines += [f"| {e(k)} | {v} |" for k, v in counts.most_common()]
         lines.append("")
     if errors:
-        lines += ["## Unreadable files", ""] + [f"- `{r['video']}`: {r['error']}" for r in errors] + [""]
+        lines += ["## Unreadable files", ""] + [f"- {e(r['video'])}: {e(r['error'], None)}" for r in errors] + [""]
     lines += ["## Clips", "", "| segment | kept | frames | words | filters failed | notes |",
               "|---|---|---|---|---|---|"]
     for r in rows:
         if r["error"]:
             continue
-        lines.append(f"| {r['segment']} | {'yes' if r['kept'] else 'no'} | {r['frames']} | {r['words']} | "
-                     f"{'; '.join(r['flags']) or '-'} | {'; '.join(r['notes']) or '-'} |")
+        lines.append(f"| {e(r['segment'])} | {'yes' if r['kept'] else 'no'} | {r['frames']} | {r['words']} | "
+                     f"{e('; '.join(r['flags']), None) or '-'} | {e('; '.join(r['notes']), None) or '-'} |")
     return "\n".join(lines) + "\n"
