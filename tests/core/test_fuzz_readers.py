@@ -127,8 +127,8 @@ def _ted(skeleton=None, gesture_type="Beat") -> bytes:
     return pickle.dumps(d, protocol=4)
 
 
-def _yoon(value=1.0, start=0) -> bytes:
-    return pickle.dumps([{"vid": "v1", "clips": [{"start_frame_no": start, "end_frame_no": 2,
+def _yoon(value=1.0, start=0, vid="v1") -> bytes:
+    return pickle.dumps([{"vid": vid, "clips": [{"start_frame_no": start, "end_frame_no": 2,
                                                   "skeletons": [[value] * 24, [1.0] * 24],
                                                   "words": [["so", 0, 1]]}]}], protocol=4)
 
@@ -266,7 +266,7 @@ def _huge_token(reader: str) -> bytes | None:
             "openpose_folder": lambda: json.dumps({"people": [{"pose_keypoints_2d": [big]}]}).encode(),
             "h36m": lambda: _npz(imgname=np.array([big]), S=np.ones((1, 17, 4))),
             "ted_pickle": lambda: _ted(gesture_type=big),
-            "yoon_pickle": lambda: _yoon(start=big)}
+            "yoon_pickle": lambda: _yoon(start="x", vid=big)}
     return make[reader]() if reader in make else None
 
 
