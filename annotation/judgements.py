@@ -126,7 +126,7 @@ def _empty() -> dict:
 def _n_words(cell) -> int | None:
     try:
         return len(json.loads(str(cell)))
-    except ValueError:
+    except (ValueError, TypeError, RecursionError):
         return None
 
 

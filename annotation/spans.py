@@ -52,6 +52,8 @@ def parse_answer(text, duration: float | None = None, n_words: int | None = None
         obj = json.loads(str(text))
     except ValueError as e:
         return [], "", f"answer is not JSON ({e.msg} at char {e.pos})"
+    except RecursionError:
+        return [], "", "answer is not JSON (nested too deeply)"
     if isinstance(obj, list):
         obj = {"spans": obj}
     if not isinstance(obj, dict) or not isinstance(obj.get("spans", []), list):

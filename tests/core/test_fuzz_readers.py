@@ -274,7 +274,14 @@ def _huge_token(reader: str) -> bytes | None:
 ACCEPTED = {("mturk", "truncated"): "kept and warned: test_mturk_file_cut_mid_row_is_kept_and_warned"}
 
 
-KINDS = ("empty", "truncated", "nul", "random", "nan", "huge_token", "wrong_layout")
+def _deep(reader: str) -> bytes | None:
+    """JSON nested 100 000 levels deep (the parser gives up with RecursionError)."""
+    if reader.startswith("openpose") or reader == "gentle":
+        return b"[" * 100_000
+    return None
+
+
+KINDS = ("empty", "truncated", "nul", "random", "nan", "huge_token", "deep_nesting", "wrong_layout")
 
 
 def _content(reader: str, kind: str) -> bytes | None:
@@ -291,6 +298,8 @@ def _content(reader: str, kind: str) -> bytes | None:
         return _nan(reader)
     if kind == "huge_token":
         return _huge_token(reader)
+    if kind == "deep_nesting":
+        return _deep(reader)
     return _wrong_layout(reader)
 
 
@@ -376,6 +385,18 @@ def test_mturk_file_cut_mid_row_is_kept_and_warned(tmp_path, caplog):
         b = _mturk(p)
     assert b.truncated == 2 and len(b.table) == 1
     assert any(str(p) in r.getMessage() and "line 2" in r.getMessage() for r in caplog.records)
+
+
+def test_mturk_answers_nested_too_deeply_are_kept_as_answer_problems(tmp_path):
+    from annotation.judgements import import_results
+    from annotation.workers import FilterParams
+
+    deep = "[" * 100_000
+    p = place(tmp_path, "mturk", (MTURK_HEAD.replace("Input.clip_id", "Input.clip_id,Input.transcript") +
+                                  f'H1,A1,W1,Submitted,30,100% (200/200),c1,"{deep}","{deep}"\n').encode())
+    j, _, report, s = import_results(p, None, FilterParams())
+    assert s["assignments"] == 1 and j["filtered"].all()
+    assert "nested too deeply" in j["answer_problem"].iloc[0]
 
 
 # -- oversized (sparse) and NUL files: refused, and the memory stays bounded (measured in a subprocess) ----

@@ -165,7 +165,7 @@ def read_frame_file(path, frame: int, n_body: int | None = None) -> list[dict[st
     sniff_text(path, "openpose_json", expect=r"[\[{]")  # size cap; binary or non-JSON refused from the first KB
     try:
         obj = json.loads(Path(path).read_bytes())
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as e:
         raise InputError(path, f"not valid JSON ({e})", record=f"frame {frame}") from None
     return parse_frame(obj, path, frame, n_body)
 
