@@ -44,11 +44,17 @@ def render_frames(positions: np.ndarray, size=(480, 480), captions: list[str] | 
 def write_stick_video(path, positions: np.ndarray, fps: float, wav: str | Path | None = None,
                       captions: list[str] | None = None, types: list[str] | None = None) -> Path:
     """Write an MP4 (H.264 through ffmpeg when available, else OpenCV's mp4v) with the audio track if given."""
+    colours = [TYPE_COLOURS.get(t, (255, 255, 255)) for t in types] if types else None
+    frames = render_frames(positions, captions=captions, colours=colours)
+    return write_frames_video(path, frames, fps, wav=wav)
+
+
+def write_frames_video(path, frames: np.ndarray, fps: float, wav: str | Path | None = None) -> Path:
+    """(T, H, W, 3) uint8 BGR frames -> an MP4 (H.264 through ffmpeg when available, else OpenCV's mp4v), with the
+    audio track if given; written whole, then moved into place."""
     import cv2
 
     path = Path(path)
-    colours = [TYPE_COLOURS.get(t, (255, 255, 255)) for t in types] if types else None
-    frames = render_frames(positions, captions=captions, colours=colours)
     with tempfile.TemporaryDirectory() as tmp:
         silent = Path(tmp) / "silent.mp4"
         vw = cv2.VideoWriter(str(silent), cv2.VideoWriter_fourcc(*"mp4v"), float(fps), frames.shape[2:0:-1])
