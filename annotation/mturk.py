@@ -20,7 +20,8 @@ import numpy as np
 import pandas as pd
 
 from tgt_dataset.errors import InputError, TgtError
-from tgt_dataset.input_guard import excerpt, short, sniff_text
+from tgt_dataset.input_guard import excerpt, sniff_text
+from tgt_dataset.input_guard import short as bounded
 
 log = logging.getLogger(__name__)
 
@@ -59,7 +60,7 @@ class Batch:
         return [c for c in self.table.columns if c.startswith("Answer.")]
 
 
-FIELD_LIMIT = 64 * 2**20  # one cell; the longest real answers (crowd-form JSON) are a few hundred kB
+FIELD_LIMIT = 16 * 2**20  # one cell, one line; the longest real answers (crowd-form JSON) are a few hundred kB
 HEADER_LIMIT = 2**20  # the header line (a crowd form with hundreds of Answer.* columns is ~30 kB)
 
 
@@ -106,8 +107,13 @@ def read_batch(path) -> Batch:
     raw: list[list[str]] = [[]]  # raw text lines of the record being read (only the last one is kept)
 
     def feed(f):
-        for line in f:
+        n = 1
+        while line := f.readline(FIELD_LIMIT):
+            if len(line) >= FIELD_LIMIT and not line.endswith(("\n", "\r")):
+                raise InputError(path, f"the line is longer than {FIELD_LIMIT // 2**20} MiB: not a row of a "
+                                       "results CSV", record=f"line {n}")
             raw[0].append(line)
+            n += 1
             yield line
 
     try:
@@ -128,7 +134,7 @@ def read_batch(path) -> Batch:
                 lines.append(start)
                 last_raw = this
     except csv.Error as e:
-        raise InputError(path, f"not a readable CSV ({short(e)})", record=f"line {reader.line_num}") from None
+        raise InputError(path, f"not a readable CSV ({bounded(e)})", record=f"line {reader.line_num}") from None
     finally:
         csv.field_size_limit(old_limit)
     truncated = _cut_last_row(rows, last_raw, delimiter, len(header))

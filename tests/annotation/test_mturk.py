@@ -261,3 +261,21 @@ def test_attention_gold_that_is_binary_is_refused_unread(tmp_path):
     with pytest.raises(InputError, match="attention_gold.json: binary data") as e:
         read_attention_gold(p)
     assert len(str(e.value)) < 200 + len(str(p))
+
+
+def test_a_good_start_then_100_mb_of_nul_bytes_is_refused_with_bounded_memory(tmp_path):
+    import tracemalloc
+
+    p = tmp_path / "b.csv"
+    with open(p, "wb") as f:
+        f.write((HEAD + "H1,A1,W1,Submitted,,,30,,x,y\n" * 60).encode())  # past the 1 KB sniff
+        f.truncate(100 * 2**20)  # then 100 MB of NUL bytes without a line end (sparse)
+    tracemalloc.start()
+    try:
+        with pytest.raises(InputError, match="longer than") as e:
+            read_batch(p)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert "line 62" in str(e.value) and len(str(e.value)) < 200 + len(str(p))
+    assert peak < 60 * 2**20, f"{peak / 2**20:.0f} MB"
