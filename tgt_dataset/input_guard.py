@@ -4,7 +4,7 @@ Three rules, so that memory, time and message length stay bounded whatever the f
 
 - **Size caps.** `check_size(path, kind)` refuses a file larger than the cap of its kind (`CAPS`) before a
   byte is read: a reader that holds its file in memory then holds at most a known amount. The caps are far
-  above real files of each kind; `TGT_MAX_INPUT_MB=<n>` in the environment raises (or lowers) every cap.
+  above real files of each kind; `TGT_MAX_INPUT_MB=<n>` in the environment raises every cap below n MiB to n.
 - **Sniffing.** `sniff_text` reads the first `SNIFF_BYTES` and refuses at once what cannot be a text format
   (NUL bytes that are not UTF-16, control characters, no expected start); `sniff_binary` checks a binary
   format's magic bytes. A 200 MB file of NUL bytes is refused after reading 1 KB.
@@ -54,14 +54,12 @@ _CONTROL = re.compile(r"[\x00-\x08\x0e-\x1f\x7f]")
 
 
 def cap(kind: str) -> int:
-    """The size cap of `kind` in bytes (TGT_MAX_INPUT_MB overrides every cap)."""
+    """The size cap of `kind` in bytes: CAPS, or TGT_MAX_INPUT_MB (in MiB) where that is larger."""
     env = os.environ.get(ENV_CAP, "").strip()
-    if env:
-        try:
-            return int(float(env) * MB)
-        except ValueError:
-            pass
-    return CAPS[kind]
+    try:
+        return max(CAPS[kind], int(float(env) * MB)) if env else CAPS[kind]
+    except ValueError:  # not a number: the default caps
+        return CAPS[kind]
 
 
 def _size_text(n: int) -> str:

@@ -288,3 +288,17 @@ def test_ingest_report_escapes_what_came_from_files():
     assert "&lt;script&gt;" in md
     row = next(ln for ln in md.splitlines() if ln.startswith("| s"))
     assert row.count("|") - row.count("\\|") == 7  # the cells' `|` do not add columns
+
+
+def test_the_size_cap_can_be_raised_from_the_environment(tmp_path, monkeypatch):
+    from tgt_dataset.input_guard import CAPS, cap, check_size
+
+    f = tmp_path / "big.json"
+    with open(f, "wb") as fh:
+        fh.write(b'{"words": []}')
+        fh.truncate(CAPS["words_json"] + 1)
+    with pytest.raises(InputError, match="TGT_MAX_INPUT_MB"):  # the message says how to raise the cap
+        check_size(f, "words_json")
+    monkeypatch.setenv("TGT_MAX_INPUT_MB", str(CAPS["words_json"] // 2**20 + 1))
+    assert cap("words_json") == CAPS["words_json"] + 2**20 and cap("pickle") == CAPS["pickle"]  # raises only
+    assert check_size(f, "words_json") == CAPS["words_json"] + 1
