@@ -401,27 +401,39 @@ def test_mturk_answers_nested_too_deeply_are_kept_as_answer_problems(tmp_path):
 
 # -- oversized (sparse) and NUL files: refused, and the memory stays bounded (measured in a subprocess) ----
 _PROBE = r"""
-import importlib.util, json, resource, sys
+import importlib.util, json, sys
 from pathlib import Path
 spec = importlib.util.spec_from_file_location("fuzz", Path(sys.argv[1]) / "tests" / "core" / "test_fuzz_readers.py")
 t = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(t)
+
+
+def status_kb(key):
+    for line in open("/proc/self/status"):
+        if line.startswith(key + ":"):
+            return int(line.split()[1])
+
+
 out = {}
 for reader, path in json.loads(sys.argv[2]).items():
-    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    # reset the peak RSS to the current RSS (Linux >= 4.0), so each read's own peak is measured
+    with open("/proc/self/clear_refs", "w") as f:
+        f.write("5")
+    base = status_kb("VmRSS")
     try:
         t.READERS[reader][2](Path(path))
         msg, kind = None, None
     except Exception as e:
         msg, kind = str(e), type(e).__name__
-    grew = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - base
-    out[reader] = {"message": msg, "type": kind, "grew_kb": grew}
+    out[reader] = {"message": msg, "type": kind, "grew_kb": status_kb("VmHWM") - base}
 print(json.dumps(out))
 """
 MEMORY_BOUND_KB = 64 * 1024  # peak memory a refused file may add
 
 
 def _probe(files: dict[str, Path]) -> dict:
+    if not Path("/proc/self/clear_refs").exists():
+        pytest.skip("peak memory per read needs Linux's /proc/self/clear_refs")
     # warm up the imports so the measured growth is the read alone
     warm = {r: str(p) for r, p in files.items()}
     code = ("import numpy, pandas, pyarrow.parquet, annotation.mturk, tgt_dataset.corpus, tgt_dataset.ingest.h36m, "
