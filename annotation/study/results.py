@@ -1,0 +1,204 @@
+"""`tgt study import`: MTurk results of a rating study -> one row per rating (or choice), the attention checks
+scored, the worker filters of `tgt annotate import` (annotation/workers.py) applied with the checks as the
+attention score, and a report listing every exclusion with its reason."""
+
+from __future__ import annotations
+
+import json
+import logging
+
+import numpy as np
+import pandas as pd
+
+from tgt_dataset.errors import InputError
+from tgt_dataset.input_guard import excerpt, md_escape
+
+from annotation.mturk import assignments, read_batch
+
+from .page import ANSWER_FIELD
+
+log = logging.getLogger(__name__)
+
+RATING_COLUMNS = {"assignment": "str", "hit": "str", "worker": "str", "session": "str", "page": "str",
+                  "page_kind": "str", "item": "str", "stimulus": "str", "system": "str", "kind": "str",
+                  "rating": "float", "choice": "str", "filtered": "bool", "filter_reason": "str"}
+CHECK_COLUMNS = {"assignment": "str", "worker": "str", "page": "str", "check": "str", "stimulus": "str",
+                 "expected": "str", "answered": "str", "passed": "bool"}
+
+
+def _parse(text: str, key: dict, session: str) -> tuple[dict, str]:
+    """The answer's pages and a problem ("" when it is usable)."""
+    try:
+        ans = json.loads(text)
+    except ValueError:
+        return {}, "unreadable JSON" if str(text).strip() else "empty"
+    if not isinstance(ans, dict) or not isinstance(ans.get("pages"), dict):
+        return {}, "no pages in the answer"
+    if session and str(ans.get("session", session)) != session:
+        return {}, f"answer of session {excerpt(str(ans.get('session')), 30)}, not {session}"
+    return ans["pages"], ""
+
+
+def _page_records(key: dict, page: str, got, design: str) -> tuple[list[dict], str]:
+    """Ratings of one page (stimulus, rating, choice), or a problem."""
+    spec = key["pages"][page]
+    if not isinstance(got, dict):
+        return [], f"page {page} answer is not an object"
+    if design == "parallel":
+        out = []
+        for sid in spec["stimuli"]:
+            v = got.get(sid)
+            try:
+                x = float(v)
+            except (TypeError, ValueError):
+                return [], f"page {page}: no rating for a stimulus" if v is None else \
+                    f"page {page}: rating {excerpt(str(v), 20)} is not a number"
+            if not (np.isfinite(x) and 0 <= x <= 100):
+                return [], f"page {page}: rating {x:g} is outside 0-100"
+            out.append({"stimulus": sid, "rating": x, "choice": ""})
+        unknown = set(got) - set(spec["stimuli"])
+        if unknown:
+            return [], f"page {page}: {len(unknown)} rated stimuli are not on the page"
+        return out, ""
+    c = got.get("choice")
+    if c != "none" and c not in spec["stimuli"]:
+        return [], f"page {page}: choice {excerpt(str(c), 20)} is neither a stimulus of the page nor 'none'"
+    return [{"stimulus": sid, "rating": np.nan, "choice": str(c)} for sid in spec["stimuli"]], ""
+
+
+def score_checks(key: dict, page: str, recs: list[dict]) -> list[dict]:
+    """Each attention check of a page: expected, answered, passed."""
+    out = []
+    spec = key["pages"][page]
+    by = {r["stimulus"]: r for r in recs}
+    for c in spec["checks"]:
+        if key["design"] == "parallel":
+            got = by[c["stimulus"]]["rating"]
+            if c["kind"] == "given":
+                ok = abs(got - c["expected"]) <= c["tolerance"]
+                expected = f"{c['expected']} +- {c['tolerance']}"
+                answered = f"{got:g}"
+            else:
+                ref = by[c["reference"]]["rating"]
+                ok = got < ref
+                expected, answered = "below the matched reference", f"{got:g} vs {ref:g}"
+        else:
+            choice = recs[0]["choice"] if recs else ""
+            if c["kind"] == "given":
+                ok, expected = choice == c["expected"], "no preference"
+            else:
+                ok, expected = choice != c["stimulus"], "not the mismatched stimulus"
+            answered = "no preference" if choice == "none" else ("mismatched" if choice == c["stimulus"] else
+                                                                  "the other stimulus")
+        out.append({"page": page, "check": c["kind"], "stimulus": c["stimulus"], "expected": expected,
+                    "answered": answered, "passed": bool(ok)})
+    return out
+
+
+def import_study(results, key: dict, params) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, str, dict]:
+    """-> (ratings, checks, workers, report markdown, counts)."""
+    from annotation.workers import filter_assignments, filter_report
+
+    batch = read_batch(results)
+    t = batch.table
+    if not len(t):
+        raise InputError(results, "the results file has a header but no assignments")
+    col = f"Answer.{ANSWER_FIELD}"
+    if col not in t.columns:
+        raise InputError(results, f"no {col} column: not the results of a `tgt study export` HIT (answer "
+                         f"columns: {', '.join(excerpt(c, 30) for c in batch.answer_columns[:5]) or 'none'})")
+    a = assignments(batch)
+    sessions = {s["session"]: s for s in key["sessions"]}
+    design = key["design"]
+    notes = []
+    if batch.truncated:
+        notes.append(f"the file looks cut in the middle of its last row (line {batch.truncated}): kept as read")
+    sess_col = t["Input.session_id"].astype(str).str.strip() if "Input.session_id" in t.columns else None
+    rows, checks, per = [], [], []
+    for i, r in enumerate(a.itertuples(index=False)):
+        text = str(t[col].iloc[i])
+        session = sess_col.iloc[i] if sess_col is not None else ""
+        if not session:
+            try:
+                session = str(json.loads(text).get("session", ""))
+            except (ValueError, AttributeError):
+                session = ""
+        problem, recs_all, score, n_checks = "", [], np.nan, 0
+        if session not in sessions:
+            problem = f"unknown session {excerpt(session, 30)}"
+        else:
+            pages, problem = _parse(text, key, session)
+            if not problem:
+                wanted = [p["page"] for p in sessions[session]["pages"]]
+                absent = [p for p in wanted if p not in pages]
+                if absent:
+                    problem = f"{len(absent)} of {len(wanted)} pages unanswered"
+            if not problem:
+                passed = []
+                for pg in wanted:
+                    recs, problem = _page_records(key, pg, pages[pg], design)
+                    if problem:
+                        break
+                    for c in score_checks(key, pg, recs):
+                        checks.append({"assignment": r.assignment, "worker": r.worker, **c})
+                        passed.append(c["passed"])
+                    spec = key["pages"][pg]
+                    for rec in recs:
+                        st = key["stimuli"][rec["stimulus"]]
+                        recs_all.append({"page": pg, "page_kind": spec["kind"], "item": spec["item"],
+                                         "system": st["system"], "kind": st["kind"], **rec})
+                if problem:
+                    recs_all = []
+                elif passed:
+                    score, n_checks = float(np.mean(passed)), len(passed)
+        watch = float(sessions[session].get("watch_seconds", np.nan)) if session in sessions else np.nan
+        per.append({"row": r.row, "assignment": r.assignment, "hit": r.hit, "worker": r.worker, "status": r.status,
+                    "work_time_s": r.work_time_s, "approval_rate": r.approval_rate, "approved": r.approved,
+                    "approval_total": r.approval_total, "duration": watch, "attention_score": score,
+                    "answer_problem": problem, "clip": session, "checks": n_checks})
+        base = {"assignment": r.assignment, "hit": r.hit, "worker": r.worker, "session": session}
+        rows += [{**base, **rec} for rec in recs_all]
+    per_a = pd.DataFrame(per)
+    verdict, workers = filter_assignments(per_a, params)
+    ratings = pd.DataFrame(rows, columns=[c for c in RATING_COLUMNS if c not in ("filtered", "filter_reason")])
+    ratings = ratings.merge(verdict[["assignment", "filtered", "filter_reason"]].drop_duplicates("assignment"),
+                            on="assignment", how="left")
+    ratings["filtered"] = ratings["filtered"].fillna(True).astype(bool)
+    ratings["filter_reason"] = ratings["filter_reason"].fillna("")
+    ratings = ratings.astype({"rating": float})
+    checks_df = pd.DataFrame(checks, columns=list(CHECK_COLUMNS))
+    report = filter_report(verdict, workers, params, str(results), notes)
+    report += check_report(checks_df, verdict, key)
+    kept = ~verdict["filtered"]
+    counts = {"assignments": int(len(verdict)), "workers": int(len(workers)),
+              "filtered_assignments": int(verdict["filtered"].sum()),
+              "filtered_workers": int(workers["filtered"].sum()), "kept_assignments": int(kept.sum()),
+              "ratings": int(len(ratings)), "kept_ratings": int((~ratings["filtered"]).sum()),
+              "checks": int(len(checks_df)), "checks_failed": int((~checks_df["passed"]).sum()) if len(checks_df) else 0}
+    return ratings, checks_df, workers, report, counts
+
+
+def check_report(checks: pd.DataFrame, verdict: pd.DataFrame, key: dict) -> str:
+    """Every failed attention check, and every assignment excluded with its reason (the whole list)."""
+    e = md_escape
+    lines = ["## Attention checks", ""]
+    if not len(checks):
+        lines += ["No attention check was answered.", ""]
+    else:
+        for kind, g in checks.groupby("check", sort=True):
+            lines.append(f"- {kind}: {int(g['passed'].sum())} of {len(g)} passed")
+        failed = checks[~checks["passed"]]
+        lines += ["", f"### Failed checks ({len(failed)})", ""]
+        if len(failed):
+            lines += ["| worker | assignment | check | expected | answered |", "|---|---|---|---|---|"]
+            lines += [f"| {e(r.worker)} | {e(r.assignment)} | {e(r.check)} | {e(r.expected)} | {e(r.answered)} |"
+                      for r in failed.itertuples(index=False)]
+        lines.append("")
+    ex = verdict[verdict["filtered"]]
+    lines += [f"## Every excluded assignment ({len(ex)} of {len(verdict)})", ""]
+    if len(ex):
+        lines += ["| assignment | worker | session | reason |", "|---|---|---|---|"]
+        lines += [f"| {e(r.assignment)} | {e(r.worker)} | {e(r.clip)} | {e(r.filter_reason, None)} |"
+                  for r in ex.itertuples(index=False)]
+    lines.append("")
+    return "\n".join(lines)

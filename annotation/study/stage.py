@@ -1,0 +1,224 @@
+"""CLI handlers of `tgt study export|simulate|import|analyze`: plain dict in, typed calls, artifacts out, one summary
+line printed last (analyze: `ranking: a > b > ...`)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import logging
+from pathlib import Path
+
+from tgt_dataset.artifacts import artifact_writer, check_can_write, read_stage, read_table
+from tgt_dataset.config import check_options
+from tgt_dataset.errors import InputError, TgtError
+
+log = logging.getLogger(__name__)
+
+EXPORT_KEYS = {"design", "question", "question_text", "systems", "segments", "texts", "corpus", "audio_dir", "split",
+               "sessions", "attention", "audio", "size", "media_base_url", "libraries", "classifier",
+               "word_selector", "robot_library", "encoder", "tts", "preset", "blend", "join", "smooth_sigma",
+               "window", "sample", "rest_pause_s", "fps", "out"}
+SIMULATE_KEYS = {"study", "truth", "raters", "bias_sd", "noise_sd", "stimulus_sd", "inattentive", "low_approval",
+                 "mismatch_penalty", "tie_band", "out"}
+IMPORT_KEYS = {"study", "results", "out", "filters"}
+ANALYZE_KEYS = {"study", "imported", "alpha", "bootstrap", "include_filtered", "out"}
+
+
+def read_key(study) -> dict:
+    """The study's private key (what each blinded stimulus is)."""
+    p = Path(study)
+    st = read_stage(p)
+    if st.get("stage") != "study_export":
+        raise InputError(p, f"expected a `tgt study export` folder, got stage {st.get('stage')!r}")
+    f = p / "private" / "key.json"
+    if not f.is_file():
+        raise InputError(f, "the study's key is missing (private/key.json)")
+    try:
+        key = json.loads(f.read_text(encoding="utf-8"))
+    except ValueError as e:
+        raise InputError(f, f"invalid JSON ({e})")
+    for k in ("design", "systems", "items", "stimuli", "pages", "sessions"):
+        if k not in key:
+            raise InputError(f, f"not a study key: no {k!r}")
+    return key
+
+
+def _int(cfg, k, lo=None):
+    try:
+        v = int(cfg[k])
+    except (TypeError, ValueError):
+        raise TgtError(f"{k} must be a whole number, got {cfg[k]!r}")
+    if lo is not None and v < lo:
+        raise TgtError(f"{k} must be at least {lo}, got {v}")
+    return v
+
+
+# -- export -------------------------------------------------------------------------------------------------
+def export_command(cfg: dict) -> None:
+    from tgt_dataset.corpus import read_corpus
+
+    from .design import CheckParams, question_text
+    from .export import export
+    from .render import Camera
+    from .systems import corpus_items, parse_systems, text_items
+
+    check_options(cfg, EXPORT_KEYS, "study export")
+    design = str(cfg["design"])
+    if design not in ("parallel", "pairwise"):
+        raise TgtError(f"study export: design must be parallel or pairwise, got {design!r}")
+    qtext = question_text(design, str(cfg["question"]), str(cfg["question_text"] or ""))
+    specs = parse_systems(cfg["systems"])
+    att = dict(cfg["attention"] or {})
+    unknown = set(att) - set(CheckParams.__dataclass_fields__)
+    if unknown:
+        raise TgtError(f"study export: unknown attention.{', attention.'.join(sorted(unknown))}; accepted: "
+                       f"{', '.join(CheckParams.__dataclass_fields__)}")
+    checks = CheckParams(**{k: (str(v) if k == "reference" else int(v)) for k, v in att.items()})
+    size = _int(cfg, "size", 32)
+    fps = float(cfg["fps"])
+    seed = int(cfg["seed"])
+    out = Path(cfg["out"])
+    check_can_write(out, bool(cfg["overwrite"]))
+    corpus, segments = None, None
+    inputs = {}
+    if cfg.get("texts"):
+        from tgt_dataset.speech.tts import get_tts
+
+        texts = [str(t) for t in cfg["texts"]]
+        items = text_items(texts, get_tts(str(cfg["tts"])))
+    else:
+        corpus = read_corpus(cfg["corpus"])
+        items, segments = corpus_items(corpus, cfg["audio_dir"], str(cfg["split"]), _int(cfg, "segments", 1), seed)
+        inputs["corpus"] = corpus.path
+    for k in ("libraries", "classifier", "word_selector"):
+        if any(s.name in ("ours", "ours_paper", "random", "robot") for s in specs) and cfg.get(k):
+            inputs[k] = cfg[k]
+    for s in specs:
+        if s.folder is not None:
+            inputs[f"system:{s.name}"] = s.folder
+    with artifact_writer(out, "study_export", inputs=inputs, config=cfg, overwrite=bool(cfg["overwrite"])) as w:
+        counts = export(cfg, w, specs, items, segments, corpus, design, str(cfg["question"]), qtext, checks,
+                        _int(cfg, "sessions", 1), seed, fps, Camera(size=size), bool(cfg["audio"]),
+                        str(cfg["media_base_url"] or ""))
+    print(f"exported a {design} study of {counts['systems']} systems on {counts['items']} items: "
+          f"{counts['stimuli']} stimulus videos, {counts['pages']} pages, {counts['sessions']} sessions -> {out} "
+          f"(upload media/; keep private/ private)")
+
+
+# -- simulate -----------------------------------------------------------------------------------------------
+def read_input_rows(study) -> list[dict]:
+    f = Path(study) / "input.csv"
+    if not f.is_file():
+        raise InputError(f, "the study's MTurk input CSV is missing")
+    with open(f, encoding="utf-8", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows or "session_id" not in rows[0] or "pages" not in rows[0]:
+        raise InputError(f, "expected the columns session_id, pages (a `tgt study export` input CSV)")
+    return rows
+
+
+def simulate_command(cfg: dict) -> None:
+    from .simulate import RaterParams, parse_truth, simulate_results
+
+    check_options(cfg, SIMULATE_KEYS, "study simulate")
+    key = read_key(cfg["study"])
+    truth = parse_truth(cfg["truth"], key["systems"])
+    try:
+        params = RaterParams(**{k: float(cfg[k]) for k in ("bias_sd", "noise_sd", "stimulus_sd", "inattentive",
+                                                           "low_approval", "mismatch_penalty", "tie_band")})
+    except (TypeError, ValueError) as e:
+        raise TgtError(f"study simulate: rater parameters must be numbers ({e})")
+    out = Path(cfg["out"])
+    truth_file = out.with_name(out.name + ".truth.json")
+    check_can_write(out, bool(cfg["overwrite"]))
+    check_can_write(truth_file, bool(cfg["overwrite"]))
+    text, population = simulate_results(key, read_input_rows(cfg["study"]), truth, _int(cfg, "raters", 1), params,
+                                        int(cfg["seed"]))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    for path, content in ((out, text), (truth_file, json.dumps(population, indent=1) + "\n")):
+        tmp = path.with_name(f".{path.name}.tmp")
+        tmp.write_text(content, encoding="utf-8")
+        tmp.replace(path)
+    n_in = sum(not w["attentive"] for w in population["workers"].values())
+    print(f"simulated {len(population['workers'])} raters ({n_in} inattentive) answering {len(key['sessions'])} "
+          f"sessions -> {out}")
+
+
+# -- import -------------------------------------------------------------------------------------------------
+def import_command(cfg: dict) -> None:
+    from annotation.workers import FilterParams
+
+    from .results import import_study
+
+    check_options(cfg, IMPORT_KEYS, "study import")
+    key = read_key(cfg["study"])
+    d = dict(cfg["filters"] or {})
+    unknown = set(d) - set(FilterParams.__dataclass_fields__)
+    if unknown:
+        raise TgtError(f"study import: unknown filters.{', filters.'.join(sorted(unknown))}; accepted: "
+                       f"{', '.join(FilterParams.__dataclass_fields__)}")
+    params = FilterParams(**d)
+    results = Path(cfg["results"])
+    check_can_write(cfg["out"], bool(cfg["overwrite"]))
+    ratings, checks, workers, report, counts = import_study(results, key, params)
+    with artifact_writer(cfg["out"], "study_import", inputs={"study": cfg["study"], "results": results}, config=cfg,
+                         overwrite=bool(cfg["overwrite"])) as w:
+        w.write_table("ratings", ratings)
+        w.write_table("checks", checks)
+        w.write_table("workers", workers)
+        w.file("report.md").write_text(report)
+        w.counts.update(counts)
+    print(f"imported {counts['assignments']} assignments from {counts['workers']} workers: "
+          f"{counts['filtered_assignments']} excluded ({counts['checks_failed']} of {counts['checks']} attention "
+          f"checks failed), {counts['kept_ratings']} ratings kept -> {cfg['out']} (reasons in report.md)")
+
+
+# -- analyze ------------------------------------------------------------------------------------------------
+def analyze_command(cfg: dict) -> None:
+    import pandas as pd
+
+    from .analysis import analyze_pairwise, analyze_parallel, velocity_relation
+    from .report import boxplot, report_md, significance_plot, velocity_plot
+    from .results import RATING_COLUMNS
+
+    check_options(cfg, ANALYZE_KEYS, "study analyze")
+    key = read_key(cfg["study"])
+    imp = Path(cfg["imported"])
+    st = read_stage(imp)
+    if st.get("stage") != "study_import":
+        raise InputError(imp, f"expected a `tgt study import` artifact, got stage {st.get('stage')!r}")
+    ratings = read_table(imp / "ratings.parquet", RATING_COLUMNS)
+    if not cfg["include_filtered"]:
+        ratings = ratings[~ratings["filtered"].astype(bool)]
+    if not len(ratings):
+        raise InputError(imp, "no rating is left after the exclusions (include_filtered=true analyses all)")
+    alpha = float(cfg["alpha"])
+    if not 0 < alpha < 1:
+        raise TgtError(f"study analyze: alpha must be in (0, 1), got {alpha}")
+    n_boot = _int(cfg, "bootstrap", 100)
+    systems = list(key["systems"])
+    stim = pd.read_csv(Path(cfg["study"]) / "private" / "stimuli.csv", dtype={"stimulus": str, "item": str})
+    with artifact_writer(cfg["out"], "study_analyze", inputs={"study": cfg["study"], "imported": imp}, config=cfg,
+                         overwrite=bool(cfg["overwrite"])) as w:
+        if key["design"] == "parallel":
+            res = analyze_parallel(ratings, systems, alpha, n_boot, int(cfg["seed"]))
+        else:
+            res = analyze_pairwise(ratings, systems, alpha)
+        vel_df, vel = velocity_relation(ratings, stim, key["design"])
+        pictures = []
+        if key["design"] == "parallel":
+            boxplot(w.file("boxplot.png"), ratings, res["ranking"], key["question_text"])
+            pictures.append("boxplot.png")
+        significance_plot(w.file("significance.png"), res["beats"], res["ranking"], systems,
+                          "significant differences (Holm, α = %g)" % alpha)
+        velocity_plot(w.file("velocity.png"), vel_df, res["ranking"], vel,
+                      "mean rating" if key["design"] == "parallel" else "win share")
+        pictures += ["significance.png", "velocity.png"]
+        w.write_table("velocity", vel_df)
+        w.write_json("results.json", {"design": key["design"], "question": key["question"], "alpha": alpha,
+                                      **res, "velocity": vel})
+        report = report_md(key, res, vel, st.get("counts", {}), alpha, n_boot, pictures)
+        w.file("report.md").write_text(report)
+        w.counts.update(ratings=int(len(ratings)))
+    print(f"analysed {len(ratings)} ratings of {len(systems)} systems -> {Path(cfg['out']) / 'report.md'}")
+    print("ranking: " + " > ".join(res["ranking"]))

@@ -1,0 +1,40 @@
+defaults:
+  - common
+  - _self_
+design: parallel                         # parallel (HEMVIP-like: every system of one speech on a page, 0-100 sliders)
+                                         #   | pairwise (A/B with "no preference", as the paper's robot study)
+question: human_likeness                 # human_likeness | appropriateness (| diversity, pairwise): one question per study
+question_text: ""                        # the wording shown ("": the paper's wording of `question`)
+systems: [ground_truth, ours, random, robot]
+                                         # ground_truth | ours | ours_paper | random | robot | name=<folder of
+                                         #   `tgt generate` outputs, one per item: <folder>/<item id>/motion.npz>
+segments: 8                              # held-out segments studied (seeded choice among those with 3D and speech)
+texts: null                              # or a list of texts (spoken by the TTS; no ground_truth then)
+corpus: ${work}/heldout/corpus           # held-out corpus: its 3D is the ground truth (`tgt demo` makes this one)
+audio_dir: ${work}/heldout/audio         # the segments' own speech: <video>.wav
+split: all                               # segments of this split (test | val | train | all)
+sessions: 10                             # HITs: each shows every page, pages and stimuli in its own random order
+attention:
+  mismatch: 1                            # mismatched-speech stimuli (another item's motion under this speech)
+  given: 1                               # pages with a stimulus asking for a given answer (rating or "no preference")
+  tolerance: 5                           # a given rating passes within +- this
+  reference: ground_truth                # whose motion the mismatched stimulus shows (absent: the first system)
+audio: true                              # stimuli carry the speech (the paper played human-likeness muted: audio=false;
+                                         #   the mismatched-speech check needs the speech)
+size: 320                                # stimulus videos are size x size pixels
+media_base_url: ""                       # URL prefix where media/ will be uploaded ("": relative paths)
+libraries: ${work}/libraries             # the generator's inputs (as in `tgt eval motion`)
+classifier: ${work}/models/classifier
+word_selector: ${work}/models/word_selector
+robot_library: null                      # null: ../shared/realdata/robot_library when present
+encoder: null
+tts: espeak                              # for texts=
+preset: default                          # settings of `ours` (generate.yaml keys below override it)
+blend: null
+join: null
+smooth_sigma: null
+window: null
+sample: null
+rest_pause_s: null
+fps: 25
+out: ${work}/study                       # the study folder (hit.html, input.csv, media/, preview/, private/)
