@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from tgt_dataset.errors import InputError
-from tgt_dataset.input_guard import excerpt
+from tgt_dataset.input_guard import short
 from tgt_dataset.records import PoseSequence, Segment, WordTiming
 
 from .common import Clip, IngestParams, Job
@@ -97,7 +97,7 @@ def load_clips(job: Job, params: IngestParams) -> list[Clip]:
             raise InputError(path, "expected {vid, clips: [...]}", record=f"video {v}")
         vid = str(entry.get("vid", f"video{v}"))
         for c, clip in enumerate(entry["clips"]):
-            where = f"video {excerpt(vid, 40)} clip {c}"
+            where = f"video {short(vid, 40)} clip {c}"
             if not isinstance(clip, dict):
                 raise InputError(path, "a clip must be a dict", record=where)
             try:
