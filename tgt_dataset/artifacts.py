@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from .errors import ArtifactExistsError, InputError, TgtError
+from .input_guard import short, sniff_text
 from .interrupts import signals_deferred
 from .provenance import STAGE_FILE, file_manifest, stage_record
 
@@ -227,10 +228,13 @@ def read_stage(path) -> dict:
         raise InputError(p, "not an artifact directory (missing or not a folder)")
     if not f.is_file():
         raise InputError(p, f"not an artifact: no {STAGE_FILE}")
+    sniff_text(f, "stage_json", expect=r"\{")  # size cap and a JSON object's start, before reading it whole
     try:
         rec = json.loads(f.read_text())
     except ValueError as e:
-        raise InputError(f, f"invalid JSON ({e})")
+        raise InputError(f, f"invalid JSON ({short(e)})")
+    if not isinstance(rec, dict):
+        raise InputError(f, "expected a JSON object")
     for key in ("stage", "config", "files"):
         if key not in rec:
             raise InputError(f, f"missing key {key!r}")

@@ -461,8 +461,7 @@ def nul_files(tmp_path_factory):
 
 # tgt_dataset/artifacts.py (read_stage) reads _stage.json whole; not this change's file to edit: the fix is a
 # `sniff_text(<folder>/_stage.json, "stage_json", expect=r"\{")` before it. strict: the day it is fixed these fail.
-_STAGE_UNGUARDED = pytest.mark.xfail(strict=True, reason="read_stage (artifacts.py) reads _stage.json whole")
-MEMORY_READERS = [pytest.param(r, marks=_STAGE_UNGUARDED) if r == "corpus_stage" else r for r in READERS]
+MEMORY_READERS = READERS
 
 
 @pytest.mark.parametrize("reader", MEMORY_READERS)
