@@ -1,4 +1,4 @@
-"""Guards every reader puts in front of a file it did not write (docs/reliability-input.md).
+"""Guards every reader puts in front of a file it did not write (docs/reliability.md).
 
 Three rules, so that memory, time and message length stay bounded whatever the file holds:
 

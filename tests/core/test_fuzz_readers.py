@@ -1,4 +1,4 @@
-"""Every reader against hostile files (issue 14 item 5; docs/reliability-input.md).
+"""Every reader against hostile files (issue 14 item 5; docs/reliability.md).
 
 For each reader (OpenPose JSON file and folder, Gentle JSON, TextGrid, MTurk CSV, Kinect CSV, BVH, Human3.6M npz,
 TED Gesture-Type and Yoon pickles, the corpus artifact's tables, stage file and pose shards) and each kind of bad

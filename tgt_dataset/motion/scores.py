@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from tgt_dataset.errors import ArtifactExistsError, InputError, TgtError
+from tgt_dataset.input_guard import short, sniff_text
 from .laban import FORWARD_NORMAL, LIMBS, state_code, state_symbol
 
 FORMATS = ("laban_json", "laban_txt", "gesturebot")
@@ -262,6 +263,7 @@ def score_from_gesturebot(obj, name: str, path="<gesturebot>") -> Score:
 def read_score(path, format: str | None = None) -> Score:
     """Read any of the three formats (by `format`, else by suffix and content). Names keep their spaces."""
     path = Path(path)
+    sniff_text(path, "json", what="a Labanotation score (LabanEditor JSON or text, or gestureBot JSON)")
     try:
         text = path.read_text(encoding="utf-8-sig")
     except UnicodeDecodeError as e:
@@ -272,7 +274,9 @@ def read_score(path, format: str | None = None) -> Score:
     try:
         obj = json.loads(text)
     except json.JSONDecodeError as e:
-        raise InputError(path, f"not JSON ({e.msg})", record=f"line {e.lineno}") from None
+        raise InputError(path, f"not JSON ({short(e.msg)})", record=f"line {e.lineno}") from None
+    except RecursionError:
+        raise InputError(path, "JSON nested too deeply to be a score") from None
     fmt = fmt or ("gesturebot" if isinstance(obj, list) else "laban_json")
     if fmt == "gesturebot":
         return score_from_gesturebot(obj, path.stem, path)

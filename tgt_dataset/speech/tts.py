@@ -21,6 +21,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from tgt_dataset.errors import InputError, TgtError
+from tgt_dataset.input_guard import short, sniff_text
 from tgt_dataset.records import WordTiming
 
 from . import espeak
@@ -187,12 +188,13 @@ def write_word_timings_json(path, words, sample_rate: int | None = None, duratio
 
 def read_word_timings_json(path) -> list[WordTiming]:
     """Read a file written by write_word_timings_json; errors name the file and the word index."""
+    if not Path(path).exists():
+        raise InputError(path, "file is missing")
+    sniff_text(path, "words_json", expect=r"[{\[]", what="a word-timings JSON file")
     try:
         obj = json.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputError(path, "file is missing") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise InputError(path, f"not valid JSON ({e})") from None
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as e:
+        raise InputError(path, f"not valid JSON ({short(e)})") from None
     if not isinstance(obj, dict) or not isinstance(obj.get("words"), list):
         raise InputError(path, 'expected an object with a "words" list')
     out = []
