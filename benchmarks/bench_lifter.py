@@ -68,28 +68,55 @@ def bench_inference(device, hidden: int, batches=(1, 64, 1024, 8192), repeats: i
     return n_parameters(net), flops, rows
 
 
-def bench_pipeline(device, hidden: int) -> tuple[float, float]:
-    from tgt_dataset.lifting.data import Standardiser, make_views
-    from tgt_dataset.lifting.lift import lift_clip
+def _bench_lifters(device, hidden: int, channels: int, receptive_field: int):
+    """Random-weight frame and temporal lifters (same cost as trained ones)."""
+    from tgt_dataset.lifting.data import Standardiser
     from tgt_dataset.lifting.model import Lifter
+    from tgt_dataset.lifting.temporal import TemporalParams
 
-    rng = np.random.default_rng(0)
     std = Standardiser(np.zeros(22), np.ones(22), np.zeros(36), np.full(36, 0.1))
     mean = np.zeros((13, 3))
     mean[1:, 1] = np.linspace(0.2, 0.7, 12)
     mean[[5, 8], 0] = 0.18, -0.18
-    lifter = Lifter.new(hidden, 2, 0.5, std, [True] * 12, mean, True, device)
-    lifter.xy_from_2d = True
+    frame = Lifter.new(hidden, 2, 0.5, std, [True] * 12, mean, True, device)
+    frame.xy_from_2d = True
+    temporal = Lifter.new_temporal(TemporalParams(channels=channels, receptive_field=receptive_field), std,
+                                   [True] * 12, mean, True, device)
+    return frame, temporal, mean
+
+
+def bench_pipeline(device, hidden: int, channels: int = 256, receptive_field: int = 27):
+    """poses/s of Lifter.predict (frame model) and frames/s of lift_clip (the whole `tgt lift` chain of one
+    clip) for each model with the filters that matter."""
+    from tgt_dataset.lifting.data import make_views
+    from tgt_dataset.lifting.lift import LiftParams, lift_clip
+
+    rng = np.random.default_rng(0)
+    frame, temporal, mean = _bench_lifters(device, hidden, channels, receptive_field)
     poses = np.repeat(mean[None], 8192, 0) + rng.normal(0, 0.05, (8192, 13, 3))
     poses[:, 0] = 0
     uv = make_views(poses, np.ones((8192, 13), bool), rng).uv
-    lifter.predict(uv[:256])
+    frame.predict(uv[:256])
     t = time.perf_counter()
-    lifter.predict(uv)
+    frame.predict(uv)
     e2e = len(uv) / (time.perf_counter() - t)
-    t = time.perf_counter()
-    lift_clip(lifter, uv[:2000], np.ones((2000, 13)))
-    return e2e, 2000 / (time.perf_counter() - t)
+    clip = {}
+    n = 2000
+    for name, lifter, params in (
+            ("frame, savgol 3D (the former default)", frame, LiftParams(smooth_3d="savgol")),
+            ("frame, whittaker 3D", frame, LiftParams(smooth_3d="whittaker")),
+            ("temporal, no filter", temporal, LiftParams(smooth_3d="none")),
+            ("temporal, whittaker 3D", temporal, LiftParams(smooth_3d="whittaker")),
+            ("temporal, whittaker 2D + 3D", temporal, LiftParams(smooth_2d="whittaker", smooth_3d="whittaker")),
+            ("temporal, one-euro 3D", temporal, LiftParams(smooth_3d="one_euro"))):
+        lift_clip(lifter, uv[:200], np.ones((200, 13)), params)
+        best = 0.0
+        for _ in range(3):
+            t = time.perf_counter()
+            lift_clip(lifter, uv[:n], np.ones((n, 13)), params)
+            best = max(best, n / (time.perf_counter() - t))
+        clip[name] = best
+    return e2e, clip
 
 
 def bench_steps(device, hidden: int, batch: int = 64, steps: int = 40) -> float:
@@ -122,6 +149,8 @@ def main() -> None:
     ap.add_argument("--synth", type=Path)
     ap.add_argument("--talks", type=int, default=8)
     ap.add_argument("--hidden", type=int, default=1024)
+    ap.add_argument("--channels", type=int, default=256)
+    ap.add_argument("--receptive-field", type=int, default=27)
     ap.add_argument("--max-epochs", type=int, default=40)
     ap.add_argument("--threads", type=int, default=0)
     ap.add_argument("--device", default="auto")
@@ -142,10 +171,16 @@ def main() -> None:
     print(f"| batch | poses/s | GFLOP/s | % of peak |\n|---:|---:|---:|---:|")
     for b, fps, gf in rows:
         print(f"| {b} | {fps:,.0f} | {gf:.1f} | {100 * gf / peak:.1f}% |")
-    e2e, clip_fps = bench_pipeline(device, args.hidden)
-    print(f"\nEnd to end (random weights, same cost): Lifter.predict on 8192 poses {e2e:,.0f} poses/s "
-          f"(normalise, z-score, network, back-projection); lift_clip on a 2000-frame clip {clip_fps:,.0f} frames/s "
-          f"(+ outlier tests, gap filling, smoothing, reprojection)")
+    e2e, clip = bench_pipeline(device, args.hidden, args.channels, args.receptive_field)
+    _, temporal, _ = _bench_lifters(device, args.hidden, args.channels, args.receptive_field)
+    print(f"\nTemporal network: {args.channels} channels, receptive field {args.receptive_field}, "
+          f"{n_parameters(temporal.net):,} parameters, {flops_per_frame(temporal.net) / 1e6:.2f} MFLOP per frame")
+    print(f"\nEnd to end (random weights, same cost): frame Lifter.predict on 8192 poses {e2e:,.0f} poses/s "
+          f"(normalise, z-score, network, back-projection)")
+    print("lift_clip on a 2000-frame clip (outlier tests, gap filling, network, filters, reprojection), best of 3:")
+    print("| model, filters | frames/s |\n|---|---:|")
+    for name, fps in clip.items():
+        print(f"| {name} | {fps:,.0f} |")
     step = bench_steps(device, args.hidden)
     print(f"\nTraining step (batch 64, fused Adam): {1000 * step:.1f} ms -> {64 / step:,.0f} poses/s, "
           f"{500 * step:.1f} s per 500-step epoch (view generation not included)")
@@ -176,10 +211,10 @@ def main() -> None:
     print("| motion | poses | lifter | mean pose | 2D + mean depth | 2D (trunk scale) + mean depth | lifter, noisy 2D "
           "| lifter, upper-body mode |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|")
-    from tgt_dataset.lifting.data import Noise
+    from tgt_dataset.lifting.temporal import TemporalNoise
     for name, cl in sets.items():
         r = evaluate_lifter(lifter, cl)
-        rn = evaluate_lifter(lifter, cl, noise=Noise(upper_body_prob=0.0))
+        rn = evaluate_lifter(lifter, cl, noise=TemporalNoise(upper_body_prob=0.0))
         ru = evaluate_lifter(lifter, cl, upper_body=True)
 
         def f(res, m="lifter"):

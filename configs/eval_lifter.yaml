@@ -17,7 +17,22 @@ noisy: false                   # false: exact projected 2D (Martinez's protocol)
                                # a frame lifter), the same for both models
 chain: true                    # true: the whole `tgt lift` chain (2D cleaning, filters, 3D repair); false: the
                                # network alone
-lift: {}                       # override `tgt lift` options of the chain, e.g. lift.smooth_3d=none
+lift:                          # the `tgt lift` options of the chain (as in configs/lift.yaml), e.g. lift.smooth_3d=none
+  min_confidence: 0.05
+  upper_body_threshold: 0.5
+  max_gap: 12
+  outlier_sigma: 2.0
+  outlier_span: 20
+  outlier_min_2d: 0.25
+  outlier_min_3d_m: 0.06
+  smooth_window: 5
+  smooth_2d: none
+  smooth_2d_lambda: 10.0
+  smooth_3d: whittaker
+  smooth_3d_lambda: 5.0
+  one_euro_min_cutoff: 1.0
+  one_euro_beta: 0.5
+  batch_size: 4096
 chunk_frames: 250              # the motion is cut into pieces of at most this many frames, one camera each
 upper_body: false              # true: pelvis and hips hidden from the lifter (the TED upper-body mode)
 out: null                      # optional folder for metrics.json + per_joint.parquet

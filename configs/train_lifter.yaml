@@ -8,12 +8,12 @@ out: ${work}/models/lifter   # the lifter folder: model.pt, lifter.json, loss.pn
 stream: 3d            # pose stream holding the 3D motion (any skeleton mappable to canonical)
 split_by: speaker     # speaker | video | segment: validation holds out whole speakers (or videos / segments)
 val_fraction: 0.2     # share of the speakers (videos, segments) held out for validation and early stopping
-model: frame          # frame: Martinez et al. 2017, one frame at a time | temporal: dilated temporal convolutions
+model: temporal       # frame: Martinez et al. 2017, one frame at a time | temporal: dilated temporal convolutions
                       # over the 2D sequence (VideoPose3D-style; docs/lifting.md, docs/decisions/temporal-lifter.md)
 temporal:             # the temporal model (model=temporal)
   receptive_field: 27   # frames each output sees: 27 | 81 | 243 (3^(blocks+1))
   causal: false         # true: each frame from itself and the past only (online use); false: centred window
-  channels: 256         # convolution channels
+  channels: 128         # convolution channels
   dropout: 0.25
   chunk: 32             # output frames per training window
   velocity_weight: 1.0  # weight of the velocity (first difference) error in the loss

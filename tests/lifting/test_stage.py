@@ -13,7 +13,7 @@ from tgt_dataset.lifting.stage import eval_lifter_command, lift_command, train_l
 from tgt_dataset.validate import validate_artifact
 
 TINY_CLI = ["hidden=64", "steps_per_epoch=40", "max_epochs=3", "patience=2", "val_poses=300", "stat_poses=2000",
-            "threads=1"]
+            "threads=1", "batch_size=16", "temporal.channels=16", "temporal.chunk=8"]
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +56,46 @@ def test_lift_command(trained, corpus_2d, tmp_path, capsys):
     assert {"segment", "filled_joints", "reprojection_px", "outliers", "upper_body",
             "truth_p_mpjpe_mm"} <= set(rep.columns)
     assert np.isfinite(rep["truth_p_mpjpe_mm"]).all() and (rep["truth_p_mpjpe_mm"] < 150).all()
+    for col in ("truth_mpjpe_mm", "truth_mpjve_mm", "jerk_ratio", "accel_ratio"):
+        assert np.isfinite(rep[col]).all() and (rep[col] > 0).all(), col
+    assert (rep["truth_frames"] == 100).all()
     assert sorted(p.name for p in (out / "kinect").iterdir()) == ["talk0_0.csv", "talk1_0.csv"]
+
+
+def test_lift_scores_against_a_separate_truth_corpus(trained, corpus_2d, tmp_path, capsys):
+    """truth= names another corpus: its 3D of the same segment ids is the truth; an offset start is aligned."""
+    from tgt_dataset.artifacts import artifact_writer
+    from tgt_dataset.corpus import CorpusData, write_corpus
+    from tgt_dataset.lifting.stage import truth_scores
+    from tgt_dataset.records import PoseSequence
+
+    _, lifter = trained
+    if not (lifter / "model.pt").exists():
+        pytest.skip("needs test_train_lifter_command first")
+    data = read_corpus(corpus_2d).load()
+    only_2d = {sid: {"2d": st["2d"]} for sid, st in data.poses.items()}
+    truth = {sid: {"3d": st["3d"]} for sid, st in data.poses.items()}
+    with artifact_writer(tmp_path / "c2d", "test_motion") as w:
+        write_corpus(w, CorpusData(data.segments, only_2d, []))
+    with artifact_writer(tmp_path / "truth", "test_motion") as w:
+        write_corpus(w, CorpusData(data.segments, truth, []))
+    out = tmp_path / "c3d"
+    lift_command(compose_config("lift", [f"corpus={tmp_path / 'c2d'}", f"lifter={lifter}", f"out={out}",
+                                         f"truth={tmp_path / 'truth'}", "threads=1", "kinect=false"]))
+    text = capsys.readouterr().out.strip().splitlines()
+    assert re.match(r"lifted vs true 3D \(2 segments\): MPJPE [\d.]+ mm, P-MPJPE [\d.]+ mm, .*jerk [\d.]+ vs [\d.]+ "
+                    r"m/s\^3 \(ratio [\d.]+\), acceleration", text[-2])
+    rep = pd.read_parquet(out / "report.parquet")
+    assert np.isfinite(rep["truth_p_mpjpe_mm"]).all() and np.isfinite(rep["jerk_ratio"]).all()
+    # alignment by start time: the truth shifted by 10 frames scores the lifted frames it covers
+    gt = data.poses[data.segments[0].id]["3d"]
+    lifted = read_corpus(out).pose(data.segments[0].id, "3d")
+    late = PoseSequence(gt.positions[10:], gt.fps, gt.skeleton, gt.space, start=gt.start + 10 / gt.fps)
+    a, b = truth_scores(gt, lifted), truth_scores(late, lifted)
+    assert a["truth_frames"] == 100 and b["truth_frames"] == 90
+    assert b["truth_mpjpe_mm"] == pytest.approx(a["truth_mpjpe_mm"], rel=0.3)
+    shifted = PoseSequence(gt.positions[10:], gt.fps, gt.skeleton, gt.space, start=gt.start)  # misaligned
+    assert truth_scores(shifted, lifted)["truth_mpjve_mm"] > b["truth_mpjve_mm"]
 
 
 def test_eval_lifter_command(trained, motion_corpus, tmp_path, capsys):
@@ -68,6 +107,9 @@ def test_eval_lifter_command(trained, motion_corpus, tmp_path, capsys):
                                                        "max_poses=400", f"out={out}", "threads=1"]))
     text = capsys.readouterr().out.strip().splitlines()
     assert re.fullmatch(r"MPJPE [\d.]+ P-MPJPE [\d.]+", text[-1])
+    assert re.fullmatch(r"MPJVE [\d.]+ mm/frame, jerk ratio [\d.]+, acceleration ratio [\d.]+ \(lifted / true\)",
+                        text[-2])
+    assert any(line.startswith("MPJVE mm/f") for line in text) and any(line.startswith("jerk ratio") for line in text)
     assert any(line.startswith("l_wrist") for line in text) and any("mean pose" in line for line in text)
     assert (out / "metrics.json").is_file() and (out / "per_joint.parquet").is_file()
 
@@ -96,12 +138,36 @@ def test_lift_refuses_a_corpus_without_2d(trained, motion_corpus, tmp_path):
         lift_command(compose_config("lift", [f"corpus={motion_corpus}", f"lifter={lifter}", f"out={tmp_path / 'x'}"]))
 
 
-def test_same_data_and_seed_give_the_same_lifter_bytes(motion_corpus, tmp_path):
+@pytest.mark.parametrize("model", ["frame", "temporal"])
+def test_same_data_and_seed_give_the_same_lifter_bytes(motion_corpus, tmp_path, model):
     outs = []
     for i in range(2):
         out = tmp_path / f"l{i}"
-        cli = [f"data=[{motion_corpus}]", f"out={out}", *TINY_CLI, "max_epochs=1", "steps_per_epoch=10"]
+        cli = [f"data=[{motion_corpus}]", f"out={out}", *TINY_CLI, "max_epochs=1", "steps_per_epoch=10",
+               f"model={model}"]
         train_lifter_command(compose_config("train_lifter", cli))
         outs.append(out)
     for f in ("model.pt", "lifter.json", "history.json"):
         assert (outs[0] / f).read_bytes() == (outs[1] / f).read_bytes(), f
+
+
+def test_train_mixes_real_mocap_files_with_synthetic(motion_corpus, realdata, tmp_path):
+    """data= may name folders of real 3D motion (here Kinect CSV) beside corpora: each file is a group."""
+    out = tmp_path / "mixed"
+    train_lifter_command(compose_config("train_lifter", [
+        f"data=[{motion_corpus},{realdata / 'kinect_laban' / 'captures'}]", f"out={out}", *TINY_CLI,
+        "max_epochs=1", "steps_per_epoch=5", "val_fraction=0.3"]))
+    import json
+    groups = json.loads((out / "lifter.json").read_text())["data"]
+    seen = groups["train_groups"] + groups["val_groups"]
+    assert any(g.endswith(".csv") for g in seen) and any("motion/" in g for g in seen)
+
+
+def test_eval_lift_options_match_the_lift_config():
+    """eval lifter's chain runs with exactly `tgt lift`'s defaults unless told otherwise."""
+    from dataclasses import asdict
+
+    from tgt_dataset.lifting.lift import LiftParams
+    ev = compose_config("eval_lifter", [])["lift"]
+    lift = compose_config("lift", [])
+    assert dict(ev) == asdict(LiftParams()) == {k: lift[k] for k in asdict(LiftParams())}

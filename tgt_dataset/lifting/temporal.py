@@ -302,7 +302,7 @@ def pad_features(feats: np.ndarray, receptive_field: int, causal: bool) -> np.nd
 class TemporalParams:
     receptive_field: int = 27
     causal: bool = False
-    channels: int = 256
+    channels: int = 128
     dropout: float = 0.25
     chunk: int = 32  # output frames per training window (the window is chunk + receptive_field - 1)
     velocity_weight: float = 1.0  # weight of the velocity (first difference) error in the loss
