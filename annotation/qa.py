@@ -15,7 +15,6 @@ picture of the same timeline is drawn instead.
 from __future__ import annotations
 
 import logging
-import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -26,7 +25,7 @@ import pandas as pd
 from tgt_dataset.corpus import read_corpus
 from tgt_dataset.errors import TgtError
 from tgt_dataset.qa.viewer import (DEFAULT_BIND, ViewerStartError, check_bind, check_port, find_viewer,  # noqa: F401
-                                   open_viewer, preflight, screenshot_command, viewer_env)
+                                   open_viewer, preflight, rrd_written_atomically, screenshot_command, viewer_env)
 from tgt_dataset.records import GESTURE_TYPES
 from tgt_dataset.skeletons import get_skeleton
 
@@ -94,17 +93,8 @@ def build_recording(out: Path, corpus, sid: str, judgements: pd.DataFrame | None
             rrb.TextLogView(origin="log", name="consensus gestures"),
             row_shares=[3, 3, 1]),
         collapse_panels=True)
-    tmp = out.with_name(f".{out.name}.tmp")
-    rec.save(tmp, default_blueprint=blueprint)
-    try:
+    with rrd_written_atomically(rec, out, blueprint):
         shown = _log_segment(rec, rr, seg, gestures, poses, lanes, video, stream_2d, stream_3d)
-        rec.flush()
-        rec.disconnect()
-        os.replace(tmp, out)
-    except BaseException:
-        rec.disconnect()
-        tmp.unlink(missing_ok=True)
-        raise
     return shown
 
 

@@ -16,7 +16,6 @@ serves gRPC while it renders: on `bind` (127.0.0.1 by default) and a free port (
 from __future__ import annotations
 
 import logging
-import os
 import subprocess
 from pathlib import Path
 
@@ -25,7 +24,8 @@ import numpy as np
 from tgt_dataset.errors import TgtError
 from tgt_dataset.motion.keyframes import motion_energy
 from tgt_dataset.motion.laban import LIMBS, STATES
-from tgt_dataset.qa.viewer import DEFAULT_BIND, check_bind, find_viewer, screenshot_command, viewer_env
+from tgt_dataset.qa.viewer import (DEFAULT_BIND, check_bind, find_viewer, rrd_written_atomically, screenshot_command,
+                                    viewer_env)
 from tgt_dataset.skeletons import CANONICAL, CANONICAL_BONES
 
 from .library import NAMES, Libraries, load_libraries
@@ -155,18 +155,8 @@ def record_libraries(libs: Libraries, out: Path, which=NAMES, clusters: int = 12
     import rerun.blueprint as rrb
 
     rec = rr.RecordingStream(application_id="tgt-qa-library", recording_id=f"library-{seed}")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f".{out.name}.tmp")
-    rec.save(str(tmp))
-    try:
+    with rrd_written_atomically(rec, out):
         shown = _record(rec, rr, rrb, libs, which, clusters, per_cluster, beats, no_gestures, seed)
-        rec.flush()
-        rec.disconnect()
-        os.replace(tmp, out)
-    except BaseException:
-        rec.disconnect()
-        tmp.unlink(missing_ok=True)
-        raise
     return shown
 
 

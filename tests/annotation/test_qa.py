@@ -15,6 +15,7 @@ import pytest
 import annotation.qa as qa
 from tgt_dataset.cli import run
 from tgt_dataset.errors import TgtError
+from tests.processes import kill_tree, listening
 
 RERUN = Path(sys.executable).with_name("rerun")
 
@@ -79,41 +80,6 @@ def test_rerun_screenshot_headless(annotated, tmp_path):
 
 TGT = Path(sys.executable).with_name("tgt")
 VIEWER_LINE = re.compile(r"opened the rerun viewer \(pid (\d+)\) on (\S+):(\d+)")
-
-
-def listening(pid: int) -> set[tuple[str, int]]:
-    """(ip, port) of every TCP socket a process and its children listen on."""
-    import psutil
-
-    try:
-        root = psutil.Process(pid)
-        procs = [root] + root.children(recursive=True)
-    except psutil.NoSuchProcess:
-        return set()
-    out = set()
-    for p in procs:
-        try:
-            out |= {(c.laddr.ip, c.laddr.port) for c in p.net_connections(kind="inet")
-                    if c.status == psutil.CONN_LISTEN}
-        except psutil.NoSuchProcess:
-            pass
-    return out
-
-
-def kill_tree(pid: int) -> None:
-    import psutil
-
-    try:
-        root = psutil.Process(pid)
-    except psutil.NoSuchProcess:
-        return
-    procs = root.children(recursive=True) + [root]
-    for p in procs:
-        try:
-            p.kill()
-        except psutil.NoSuchProcess:
-            pass
-    psutil.wait_procs(procs, timeout=10)
 
 
 @pytest.fixture(scope="module")

@@ -23,6 +23,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -200,3 +201,25 @@ def screenshot_command(exe, rrd, png, size: str, bind=DEFAULT_BIND, *, headless:
     bind = check_bind(bind)
     return viewer_command(exe, bind, free_port(bind), *(["--headless"] if headless else []), "--window-size",
                           str(size), "--screenshot-to", str(png), str(rrd))
+
+
+@contextmanager
+def rrd_written_atomically(rec, out: Path, blueprint=None):
+    """Stream the recording `rec` into a hidden temporary .rrd beside `out` while the block logs into it; on
+    success flush and rename it to `out`, on any error (Ctrl-C included) remove it."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp-{os.getpid()}")
+    if blueprint is None:
+        rec.save(str(tmp))
+    else:
+        rec.save(str(tmp), default_blueprint=blueprint)
+    try:
+        yield
+        rec.flush()
+        rec.disconnect()
+        os.replace(tmp, out)
+    except BaseException:
+        rec.disconnect()
+        tmp.unlink(missing_ok=True)
+        raise
