@@ -17,6 +17,8 @@ smooth_sigma: null
 window: null
 sample: null
 rest_pause_s: null
+torso_sigma: null
+no_gesture: null
 conditions: [text, speech]               # text: held-out text through the TTS; speech: the clips' own speech
 libraries: ${work}/libraries
 classifier: ${work}/models/classifier

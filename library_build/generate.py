@@ -53,6 +53,9 @@ class GeneratorConfig:
     #   least the run's top word) gets a gesture | top: only the run's top word (the authors')
     stroke_align: bool = True  # put each imagistic gesture's stroke (its motion-energy peak) on its word
     rest_pause_s: float = 1.0  # silent pauses at least this long go to rest (no-gesture motion); 0: never
+    no_gesture: str = "hold"  # hold: a no-gesture span holds its retrieved entry's median pose | motion: plays it
+    torso_sigma: float = 25.0  # Gaussian smoothing of the torso joints (pelvis, spine, neck, head, shoulders,
+    #   hips) in frames, on top of smooth_sigma; 0: off
 
     @classmethod
     def preset_config(cls, name: str = "default", **overrides) -> "GeneratorConfig":
@@ -64,7 +67,7 @@ class GeneratorConfig:
 PRESETS = {
     "default": {},
     "paper": {"window": 5, "sample": "cluster", "imagistic_words": "top", "stroke_align": False, "join": "linear",
-              "blend": 7, "smooth_sigma": 0.0, "rest_pause_s": 0.0},
+              "blend": 7, "smooth_sigma": 0.0, "rest_pause_s": 0.0, "no_gesture": "motion", "torso_sigma": 0.0},
 }
 
 
@@ -267,6 +270,20 @@ def hermite_merge(parts: list[np.ndarray], blend: int, sigma: float = 0.0) -> np
     return merged
 
 
+TORSO = tuple(CANONICAL.index(n) for n in ("pelvis", "spine", "neck", "head", "nose", "l_shoulder", "r_shoulder",
+                                              "l_hip", "r_hip"))
+
+
+def smooth_torso(motion: np.ndarray, sigma: float, bones: np.ndarray) -> np.ndarray:
+    """Gaussian smoothing (sigma frames) of the torso joints only, then the bone lengths restored (the arms keep
+    their directions, attached to the smoothed shoulders)."""
+    from scipy.ndimage import gaussian_filter1d
+
+    m = np.asarray(motion, np.float64).copy()
+    m[:, TORSO] = gaussian_filter1d(m[:, TORSO], sigma, axis=0, mode="nearest")
+    return retarget(m, bones)
+
+
 def long_pauses(words: list[WordTiming], min_pause_s: float, fps: float) -> list[tuple[int, int]]:
     """Word indices (i, i + 1) with a silence of at least min_pause_s between them, as (i, i + 1) pairs."""
     if min_pause_s <= 0:
@@ -285,6 +302,7 @@ class Generator:
         self.tts = tts
         self.cfg = config
         self.robot = robot
+        self.shared_encoder = None  # a SharedTextPass when the text models share one encoder (generate_stage)
         if abs(libraries.fps - config.fps) > 1e-6:
             raise TgtError(f"libraries are at {libraries.fps} fps but the generator is set to {config.fps}")
         self.bones = median_bone_lengths([libraries.beat.store[i] for i in range(min(len(libraries.beat), 200))]
@@ -356,6 +374,8 @@ class Generator:
             merged = hermite_merge(parts, blend=cfg.blend, sigma=cfg.smooth_sigma)
         else:
             merged = merge_gestures(parts, blend=cfg.blend, sigma=cfg.smooth_sigma)
+        if cfg.torso_sigma > 0:
+            merged = smooth_torso(merged, cfg.torso_sigma, self.bones)
         tail = hermite_merge([merged[-2:], np.repeat(self.rest[None], cfg.rest_frames, axis=0)],
                              blend=cfg.rest_frames - 1)[2:] if cfg.join == "hermite" and cfg.rest_frames > 1 else \
             np.linspace(merged[-1], self.rest, cfg.rest_frames + 1)[1:]
@@ -392,9 +412,9 @@ class Generator:
 
     def _imagistic(self, index: int, text: list[str], analysis: "TextAnalysis", rng, cfg: GeneratorConfig):
         lib = self.libraries.imagistic
-        if analysis.embeddings is not None:
-            return lib.query_embedding(analysis.embeddings[index], rng, sample=cfg.sample)
-        return lib.query([index], text, rng=rng, sample=cfg.sample)[0]
+        if analysis.embeddings is None:  # once per utterance, whatever the number of imagistic words
+            analysis.embeddings = np.asarray(lib.embed(text))
+        return lib.query_embedding(analysis.embeddings[index], rng, sample=cfg.sample)
 
     def _segments(self, speech: Speech, types: list[str], cfg: GeneratorConfig) -> list[dict]:
         """Runs of same-type words as frame spans tiling the utterance; silent pauses of at least
@@ -493,7 +513,7 @@ class Generator:
             else:
                 parts.append(None)
                 plan.append(dict(base, library="no_gesture", rest=typ == "rest"))
-        self._fill_no_gesture(parts, plan)
+        self._fill_no_gesture(parts, plan, cfg)
         for p in plan:
             p["preset"] = cfg.preset
         return parts, plan, types
@@ -505,8 +525,10 @@ class Generator:
                     matched_word=r.detail.get("word"), cluster=int(r.detail.get("cluster", -1)),
                     similarity=float(r.detail.get("similarity", np.nan)))
 
-    def _fill_no_gesture(self, parts: list, plan: list[dict]) -> None:
-        """No-gesture spans last: each takes the Labanotation of its neighbours' facing ends."""
+    def _fill_no_gesture(self, parts: list, plan: list[dict], cfg: GeneratorConfig | None = None) -> None:
+        """No-gesture spans last: each takes the Labanotation of its neighbours' facing ends; with
+        cfg.no_gesture == "hold" the span holds the entry's median pose (the joins move into and out of it)."""
+        hold = (cfg or self.cfg).no_gesture == "hold"
         from tgt_dataset.motion.laban import labanotation_from_positions
 
         def laban(m, which):
@@ -524,7 +546,7 @@ class Generator:
             prev_l = laban(prev, -1) if prev is not None else laban(self.rest[None], 0)
             next_l = laban(nxt, 0) if nxt is not None else laban(self.rest[None], 0)
             r = self.libraries.no_gesture.query(prev_l, next_l, n)
-            parts[i] = r.motion
+            parts[i] = np.repeat(np.nanmedian(r.motion, axis=0)[None], n, axis=0) if hold else r.motion
             entry.update(library="no_gesture", entry_id=r.entry_id, cost=float(r.detail.get("cost", np.nan)),
                          prev_laban=prev_l.tolist(), next_laban=next_l.tolist())
 

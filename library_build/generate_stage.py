@@ -67,12 +67,21 @@ def load_generator(libraries, classifier=None, word_selector=None, *, robot_libr
             return np.stack([v[0] for v in encode_word_lists([[w] for w in words], enc)])
 
         robot = RobotBaseline(lib, embed_alone, fps=config.fps)
+    shared = None
+    if clf is not None:
+        from .shared_pass import SharedTextPass
+
+        enc = enc or load_text_encoder(encoder, device)
+        shared = SharedTextPass.maybe(clf, sel, enc)
+        log.info("text models: %s", "one shared encoder pass per utterance" if shared else "separate passes")
     speech = None
     if tts:
         from tgt_dataset.speech.tts import get_tts
 
         speech = get_tts(tts)
-    return Generator(libs, clf, sel, speech, config, robot=robot)
+    gen = Generator(libs, clf, sel, speech, config, robot=robot)
+    gen.shared_encoder = shared
+    return gen
 
 
 def read_speech(audio, words):
@@ -130,7 +139,7 @@ def config_from(cfg: dict) -> GeneratorConfig:
     """The generator settings of a command's config: `preset` (default | paper), then any of its keys given
     (blend, smooth_sigma, rest_frames, window, sample; null keeps the preset's value)."""
     keys = {"blend": int, "smooth_sigma": float, "rest_frames": int, "window": int, "sample": str, "join": str,
-            "rest_pause_s": float}
+            "rest_pause_s": float, "torso_sigma": float, "no_gesture": str}
     over = {k: f(cfg[k]) for k, f in keys.items() if cfg.get(k) not in (None, "", "null", "auto")}
     return GeneratorConfig.preset_config(str(cfg.get("preset") or "default"), fps=float(cfg.get("fps", 25)), **over)
 
