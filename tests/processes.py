@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import threading
+from contextlib import contextmanager
+
 import psutil
 
 
@@ -34,3 +38,25 @@ def kill_tree(pid: int) -> None:
         except psutil.NoSuchProcess:
             pass
     psutil.wait_procs(procs, timeout=10)
+
+
+@contextmanager
+def children_listening(every_s: float = 0.05):
+    """While the block runs, collect (ip, port) of every socket this process's children listen on."""
+    seen: set[tuple[str, int]] = set()
+    done = threading.Event()
+
+    def watch():
+        me = psutil.Process(os.getpid())
+        while not done.is_set():
+            for child in me.children(recursive=True):
+                seen.update(listening(child.pid))
+            done.wait(every_s)
+
+    t = threading.Thread(target=watch)
+    t.start()
+    try:
+        yield seen
+    finally:
+        done.set()
+        t.join()

@@ -15,7 +15,7 @@ import pytest
 import annotation.qa as qa
 from tgt_dataset.cli import run
 from tgt_dataset.errors import TgtError
-from tests.processes import kill_tree, listening
+from tests.processes import children_listening, kill_tree, listening
 
 RERUN = Path(sys.executable).with_name("rerun")
 
@@ -189,31 +189,12 @@ def test_spawn_without_a_display_says_so_and_writes_nothing(annotated, tmp_path,
 @pytest.mark.slow
 def test_screenshot_viewer_listens_on_loopback(annotated, tmp_path):
     """The viewer a screenshot runs serves gRPC while it renders: its sockets, watched while it runs."""
-    import threading
-
-    import psutil
-
     if not RERUN.is_file() or not (os.environ.get("DISPLAY") or shutil.which("xvfb-run")):
         pytest.skip("the rerun viewer needs a display or xvfb-run for a screenshot")
     rrd, png = tmp_path / "qa.rrd", tmp_path / "qa.png"
     run(["qa", "annotations", f"corpus={annotated}", f"out={rrd}", "annotations="])
-    seen: set = set()
-    done = threading.Event()
-
-    def watch():
-        me = psutil.Process(os.getpid())
-        while not done.is_set():
-            for child in me.children(recursive=True):
-                seen.update(listening(child.pid))
-            done.wait(0.05)
-
-    t = threading.Thread(target=watch)
-    t.start()
-    try:
+    with children_listening() as seen:
         ok = qa.rerun_screenshot(rrd, png, size="800x500")
-    finally:
-        done.set()
-        t.join()
     if not ok:
         pytest.skip("the rerun viewer could not take a screenshot here")
     assert seen and {ip for ip, _ in seen} == {"127.0.0.1"}, seen

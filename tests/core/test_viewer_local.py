@@ -3,14 +3,12 @@ checked on the listening sockets of a real viewer process."""
 
 from __future__ import annotations
 
-import threading
 
 import numpy as np
-import psutil
 import pytest
 
 from tgt_dataset.errors import TgtError
-from tests.processes import kill_tree, listening
+from tests.processes import children_listening, kill_tree, listening
 
 
 def small_rrd(path):
@@ -70,28 +68,11 @@ def test_command_lines_always_bind(tmp_path):
 @pytest.mark.slow
 def test_screenshot_viewer_listens_on_loopback_only(tmp_path):
     """The viewer a screenshot runs serves gRPC while it renders: its sockets, watched while it runs."""
-    import os
-
     import library_build.qa as lqa
 
     rrd = small_rrd(tmp_path / "r.rrd")
-    seen: set = set()
-    done = threading.Event()
-
-    def watch():
-        me = psutil.Process(os.getpid())
-        while not done.is_set():
-            for child in me.children(recursive=True):
-                seen.update(listening(child.pid))
-            done.wait(0.05)
-
-    t = threading.Thread(target=watch)
-    t.start()
-    try:
+    with children_listening() as seen:
         ok = lqa.screenshot(rrd, tmp_path / "r.png", "400x300")
-    finally:
-        done.set()
-        t.join()
     if not ok:
         pytest.skip("the rerun viewer cannot render here (no Vulkan/GL driver)")
     assert seen, "the screenshot viewer was never seen listening"
