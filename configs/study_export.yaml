@@ -6,7 +6,7 @@ design: parallel                         # parallel (HEMVIP-like: every system o
 question: human_likeness                 # human_likeness | appropriateness (| diversity, pairwise): one question per study
 question_text: ""                        # the wording shown ("": the paper's wording of `question`)
 systems: [ground_truth, ours, random, robot]
-                                         # ground_truth | ours | ours_paper | random | robot | name=<folder of
+                                         # ground_truth | ours | ours_paper | random | robot | name:<folder of
                                          #   `tgt generate` outputs, one per item: <folder>/<item id>/motion.npz>
 segments: 8                              # held-out segments studied (seeded choice among those with 3D and speech)
 texts: null                              # or a list of texts (spoken by the TTS; no ground_truth then)

@@ -42,13 +42,19 @@ class SystemSpec:
 
 
 def parse_systems(values) -> list[SystemSpec]:
-    """`[ground_truth, ours, mine=/path/to/outputs]` -> specs (names unique, built-ins known)."""
+    """`[ground_truth, ours, mine:/path/to/outputs]` (or `mine=<path>`, or a bare path named after its folder) ->
+    specs (names unique, built-ins known)."""
     if isinstance(values, str):
         values = [v for v in values.strip("[]").split(",") if v.strip()]
     out, seen = [], set()
     for v in values or []:
         v = str(v).strip()
-        name, _, folder = v.partition("=")
+        if "=" in v or ":" in v:
+            name, _, folder = v.partition("=" if "=" in v else ":")
+        elif "/" in v:
+            name, folder = Path(v).name, v
+        else:
+            name, folder = v, ""
         name = name.strip()
         if not name:
             raise TgtError(f"study export: empty system name in systems={list(values)}")
@@ -61,7 +67,7 @@ def parse_systems(values) -> list[SystemSpec]:
             out.append(SystemSpec(name))
         else:
             raise TgtError(f"study export: unknown system {name!r}; expected {', '.join(BUILT_IN)} or "
-                           "name=<folder of `tgt generate` outputs>")
+                           "name:<folder of `tgt generate` outputs>")
     if len(out) < 2:
         raise TgtError(f"study export: a study compares at least two systems, got {[s.name for s in out]}")
     return out
@@ -120,10 +126,6 @@ def generate_folder_motion(folder: Path, item: Item, n_items: int) -> tuple[np.n
 def produce(cfg: dict, specs: list[SystemSpec], items: list[Item], segments: list | None, corpus, fps: float,
             seed: int) -> dict[str, list[np.ndarray]]:
     """{system: [motion per item]} at `fps` (generate folders at another rate are resampled)."""
-    from library_build.generate import GeneratorConfig
-    from library_build.generate_stage import config_from, default_robot_library, load_generator
-    from library_build.heldout import check_held_out
-
     names = [s.name for s in specs]
     out: dict[str, list[np.ndarray]] = {}
     generated = [n for n in names if n in GENERATED]
@@ -132,6 +134,10 @@ def produce(cfg: dict, specs: list[SystemSpec], items: list[Item], segments: lis
             raise TgtError("study export: ground_truth needs corpus segments (texts= have no true motion)")
         out["ground_truth"] = [corpus.pose(s.id, "3d").positions for s in segments]
     if generated:
+        from library_build.generate import GeneratorConfig
+        from library_build.generate_stage import config_from, default_robot_library, load_generator
+        from library_build.heldout import check_held_out
+
         if segments is not None:
             check_held_out(corpus, [s.id for s in segments], {
                 "libraries": ("libraries", cfg["libraries"]),
