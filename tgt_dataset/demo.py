@@ -22,15 +22,21 @@ def demo_steps(cfg: dict) -> list[tuple[str, list[str]]]:
     common = [f"work={work}", f"seed={cfg['seed']}", f"workers={cfg['workers']}", f"device={cfg['device']}"]
     if cfg["overwrite"]:
         common.append("overwrite=true")
-    # the full-size network (1024 units), trained briefly: the demo must finish in minutes on 2 cores
-    lifter = (["max_epochs=2", "steps_per_epoch=50", "hidden=128", "val_poses=500", "stat_poses=2000"] if tiny
-              else [f"max_epochs={cfg['lifter_epochs']}", "steps_per_epoch=150"])
+    # the default (temporal) lifter, trained briefly on one thread (several times faster than torch's default
+    # when the cores are shared): the demo must finish in minutes on 2 cores
+    lifter = (["max_epochs=2", "steps_per_epoch=50", "hidden=128", "val_poses=500", "stat_poses=2000",
+               "temporal.channels=32"] if tiny
+              else [f"max_epochs={cfg['lifter_epochs']}", "steps_per_epoch=150"]) + ["threads=1"]
     text = ["encoder=tiny", "epochs=2"] if tiny else []
     steps = [
         ("synth", [f"talks={cfg['talks']}", f"clips_per_talk={cfg['clips_per_talk']}"]),
         ("ingest", ["source=synth", f"input={work}/synth"]),
-        ("train lifter", lifter),
-        ("lift", []),
+        # the lifter learns from a separate synthetic corpus (another seed: other speakers and talks), never
+        # from the true 3D of the talks it lifts; `lift` then scores its 3D against that truth
+        ("synth", [f"talks={cfg['talks'] if tiny else cfg['lifter_talks']}", f"clips_per_talk={cfg['clips_per_talk']}",
+                   f"out={work}/lifter_synth", f"seed={int(cfg['seed']) + 2000}"]),
+        ("train lifter", [f"data=[{work}/lifter_synth/corpus]"] + lifter),
+        ("lift", [f"truth={work}/synth/corpus"]),
         ("annotate import", []),
         ("annotate aggregate", []),
         ("train classifier", text),
@@ -89,6 +95,9 @@ def demo_command(cfg: dict) -> None:
         t0 = time.perf_counter()
         getattr(importlib.import_module(module), func)(sub)
         timings.append((name, time.perf_counter() - t0))
+    if (work / "corpus3d" / "report.parquet").is_file():
+        from .lifting.stage import print_truth_summary
+        print_truth_summary(work / "corpus3d")
     print("\n== demo finished in {:.0f} s".format(time.perf_counter() - t_all))
     for name, dt in timings:
         print(f"   {name:<22} {dt:7.1f} s")
