@@ -1,33 +1,52 @@
-"""Map a pure per-video function over work items: serially, or in a local process pool.
+"""Map a pure per-video function over work items: serially, in a local process pool, or on a Ray cluster.
 
-Stages call `map_videos` and never touch the pool themselves, so a distributed engine (Ray, Dask, Spark) can
-replace this module without changing a stage: it only has to keep the contract below.
+Stages call `iter_videos` / `map_videos` and never touch a pool themselves; `executor=` picks the engine:
+"local" (the default: this process, or a process pool of `workers`) or "ray" (a Ray cluster: `ray_address`
+joins a running one, else a local Ray instance of `workers` CPUs is started and stopped around the call).
+Ray is imported only when it is asked for.
 
 Contract: `fn` and every item are picklable; `fn(item)` has no side effects beyond files it writes under paths
-named by the item; results come back in the order of `items`, whatever the number of workers, so a stage's
-output does not depend on scheduling.
+named by the item; results come back in the order of `items`, whatever the engine and the number of workers,
+so a stage's output does not depend on scheduling. Items and results are small (paths, tables' rows, counts):
+arrays travel as files on storage every worker sees, never through the engine (Ray's object store).
 
-Interrupts: workers ignore SIGINT (a Ctrl-C reaches the whole process group, and only the main process should
-act on it). When the consumer stops for any reason (an item's error, Ctrl-C, SIGTERM turned into
-KeyboardInterrupt by the CLI) the pool's processes are terminated and joined before the exception travels on,
-so no worker is left running and none writes into a temporary folder the stage is about to remove.
+Failures: an exception raised by `fn` propagates at the item it belongs to (with Ray: the original exception,
+not Ray's wrapper). A Ray worker that dies (killed, out of memory, its node lost) has its item retried up to
+`retries` times on another worker; when that is spent, `crashed(item, message)` gives the item's result (a stage
+reports it like any failed video), or, without `crashed`, a TgtError naming the item stops the run.
+
+Interrupts: pool workers ignore SIGINT (a Ctrl-C reaches the whole process group, and only the main process
+should act on it). When the consumer stops for any reason (an item's error, Ctrl-C, SIGTERM turned into
+KeyboardInterrupt by the CLI) the pool's processes are terminated and joined, or the Ray tasks cancelled (their
+worker processes killed) and waited for, before the exception travels on, so no worker is left running and
+none writes into a temporary folder the stage is about to remove.
+
+Progress (stderr, tqdm): videos done of all, and with `count` (result -> frames) the frames per second; the
+ETA is tqdm's, from the videos' rate.
 """
 
 from __future__ import annotations
 
 import logging
 import multiprocessing
+import os
 import signal
+import time
+from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 
 from tqdm import tqdm
 
+from .errors import TgtError
 from .interrupts import signals_deferred
 
 log = logging.getLogger(__name__)
 
+EXECUTORS = ("local", "ray")
 _JOIN_TIMEOUT_S = 3.0
+RAY_RETRIES = 3  # a Ray task whose worker process died is run again this many times
+RAY_OBJECT_STORE_BYTES = 96 * 1024 * 1024  # a local instance's object store: only paths and small results
 
 
 def _worker_init() -> None:
@@ -51,20 +70,58 @@ def _stop_pool(pool: ProcessPoolExecutor) -> None:
             p.join(_JOIN_TIMEOUT_S)
 
 
+class _Progress:
+    """tqdm over videos, with the frames per second of what is done when results can be counted."""
+
+    def __init__(self, total: int, desc: str, count: Callable | None):
+        self.bar = tqdm(total=total, desc=desc, unit="video", leave=False, disable=total < 2)
+        self.count, self.frames, self.t0 = count, 0, time.perf_counter()
+
+    def done(self, result) -> None:
+        if self.count is not None:
+            try:
+                self.frames += int(self.count(result))
+            except Exception:  # progress must never fail a run
+                pass
+            dt = time.perf_counter() - self.t0
+            if dt > 0 and not self.bar.disable:
+                self.bar.set_postfix_str(f"{self.frames:,} frames, {self.frames / dt:,.0f} frames/s", refresh=False)
+        self.bar.update()
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def check_executor(executor: str, ray_address: str | None = None) -> None:
+    if executor not in EXECUTORS:
+        raise TgtError(f"executor={executor!r}; expected one of {', '.join(EXECUTORS)}")
+    if ray_address and executor != "ray":
+        raise TgtError(f"ray_address={ray_address!r} needs executor=ray")
+
+
 def iter_videos(fn: Callable, items: Iterable, workers: int = 1, desc: str = "videos",
-                mp_context: str | None = None) -> Iterator:
+                mp_context: str | None = None, *, executor: str = "local", ray_address: str | None = None,
+                count: Callable | None = None, crashed: Callable | None = None,
+                retries: int = RAY_RETRIES) -> Iterator:
     """Yield fn(item) for each item, in order, as results become available (progress on stderr).
 
-    workers <= 1 runs in this process (easiest to debug, no pickling); more starts a process pool
-    (`mp_context` "spawn" for work that must not fork, e.g. a process-global C engine).
+    executor="local": workers <= 1 runs in this process (easiest to debug, no pickling); more starts a process
+    pool (`mp_context` "spawn" for work that must not fork, e.g. a process-global C engine).
+    executor="ray": every item is a Ray task (see the module doc; `workers` sizes a local instance).
     An exception raised by fn propagates at the item it belongs to; pending and running items are stopped."""
+    check_executor(executor, ray_address)
     items = list(items)
-    bar = tqdm(total=len(items), desc=desc, unit="video", leave=False, disable=len(items) < 2)
+    progress = _Progress(len(items), desc, count)
     try:
+        if executor == "ray":
+            if items:
+                yield from _iter_ray(fn, items, workers, ray_address, progress, crashed, retries)
+            return
         if workers <= 1 or len(items) < 2:
             for item in items:
-                yield fn(item)
-                bar.update()
+                r = fn(item)
+                progress.done(r)
+                yield r
             return
         n = min(int(workers), len(items))
         log.debug("mapping %d items over %d processes", len(items), n)
@@ -73,18 +130,151 @@ def iter_videos(fn: Callable, items: Iterable, workers: int = 1, desc: str = "vi
         try:
             futures = [pool.submit(fn, item) for item in items]
             for fut in futures:
-                yield fut.result()
-                bar.update()
+                r = fut.result()
+                progress.done(r)
+                yield r
         except BaseException:  # an item's error, Ctrl-C, SIGTERM, or the consumer closing the generator
             with signals_deferred():
                 _stop_pool(pool)
             raise
         pool.shutdown(wait=True)
     finally:
-        bar.close()
+        progress.close()
 
 
 def map_videos(fn: Callable, items: Iterable, workers: int = 1, desc: str = "videos",
-               mp_context: str | None = None) -> list:
-    """[fn(item) for item in items], ordered and deterministic, over `workers` processes."""
-    return list(iter_videos(fn, items, workers, desc, mp_context))
+               mp_context: str | None = None, **options) -> list:
+    """[fn(item) for item in items], ordered and deterministic, over `workers` processes (or Ray: `options`
+    as for iter_videos)."""
+    return list(iter_videos(fn, items, workers, desc, mp_context, **options))
+
+
+# --- Ray -------------------------------------------------------------------------------------------------------
+
+def _import_ray():
+    try:
+        import ray
+    except ImportError as e:
+        raise TgtError(f"executor=ray needs the ray package ({e}); install requirements.txt (make venv)") from None
+    return ray
+
+
+def _call(fn, item):
+    """The Ray task: one item in a Ray worker process."""
+    return fn(item)
+
+
+def _start_ray(ray, workers: int, ray_address: str | None) -> bool:
+    """Connect to (or start) Ray; True when this call started it and must stop it. ray.init installs its own
+    SIGTERM handler in the driver: the CLI's (SIGTERM -> Terminated) is put back."""
+    if ray.is_initialized():
+        return False
+    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    try:
+        if ray_address:
+            ray.init(address=ray_address, include_dashboard=False, log_to_driver=True, logging_level=logging.WARNING)
+        else:
+            ray.init(num_cpus=max(1, int(workers)), num_gpus=0, include_dashboard=False,
+                     object_store_memory=RAY_OBJECT_STORE_BYTES, logging_level=logging.WARNING)
+    except (ConnectionError, RuntimeError, ValueError, TimeoutError) as e:
+        where = f"the Ray cluster at {ray_address}" if ray_address else "a local Ray instance"
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise TgtError(f"executor=ray: cannot start or reach {where}: {first}") from None
+    finally:
+        for s, h in saved.items():
+            if h is not None and signal.getsignal(s) is not h:
+                signal.signal(s, h)
+    return True
+
+
+def _cluster_cpus(ray) -> int:
+    try:
+        return max(1, int(ray.cluster_resources().get("CPU", 1)))
+    except Exception:
+        return 1
+
+
+def _iter_ray(fn, items: list, workers: int, ray_address: str | None, progress: _Progress, crashed, retries: int):
+    ray = _import_ray()
+    from ray.exceptions import RayError, RayTaskError, TaskCancelledError
+
+    started = _start_ray(ray, workers, ray_address)
+    pending: deque = deque()
+    try:
+        task = ray.remote(_call).options(num_cpus=1, max_retries=int(retries), retry_exceptions=False)
+        fn_ref = ray.put(fn)  # once, not once a task
+        window = 2 * _cluster_cpus(ray)  # tasks in flight: the cluster stays busy, the driver's memory bounded
+        log.debug("mapping %d items over Ray (%d CPUs, %d in flight)", len(items), window // 2, window)
+        todo = iter(enumerate(items))
+
+        def submit():
+            for i, item in todo:
+                pending.append((i, item, task.remote(fn_ref, item)))
+                if len(pending) >= window:
+                    return
+
+        submit()
+        while pending:
+            i, item, ref = pending.popleft()
+            try:
+                r = ray.get(ref)
+            except RayTaskError as e:  # fn raised: the item's own error, as the local pool gives it
+                cause = getattr(e, "cause", None)
+                if isinstance(cause, BaseException) and not isinstance(cause, RayError):
+                    raise cause from None
+                raise TgtError(f"{desc_item(item)}: {str(e).strip().splitlines()[0]}") from None
+            except TaskCancelledError:
+                raise
+            except RayError as e:  # the worker (or its node) died more often than it was retried
+                msg = (f"its Ray worker died {int(retries) + 1} time(s) "
+                       f"({type(e).__name__}: {(str(e).strip().splitlines() or [''])[0][:200]})")
+                if crashed is None:
+                    raise TgtError(f"{desc_item(item)}: {msg}") from None
+                log.warning("%s: %s", desc_item(item), msg)
+                r = crashed(item, msg)
+            submit()
+            progress.done(r)
+            yield r
+    except BaseException:  # an item's error, Ctrl-C, SIGTERM, or the consumer closing the generator
+        with signals_deferred():
+            _cancel(ray, [ref for _, _, ref in pending])
+            pending.clear()
+            if started:
+                _stop_ray(ray)
+                started = False
+        raise
+    finally:
+        if started:
+            with signals_deferred():
+                _stop_ray(ray)
+
+
+def desc_item(item) -> str:
+    """How an item is named in a message: its `label` or `video` when it has one."""
+    for attr in ("label", "video"):
+        v = getattr(item, attr, None)
+        if isinstance(v, str) and v:
+            return v
+    return f"item {item!r}"[:200]
+
+
+def _cancel(ray, refs: list) -> None:
+    """Cancel the tasks (killing the worker processes that run them) and wait until they have ended."""
+    for ref in refs:
+        try:
+            ray.cancel(ref, force=True)
+        except Exception as e:  # already finished, or the cluster is gone
+            log.debug("ray.cancel: %s", e)
+    if refs:
+        try:
+            ray.wait(refs, num_returns=len(refs), timeout=_JOIN_TIMEOUT_S)
+        except Exception as e:
+            log.debug("ray.wait after cancel: %s", e)
+
+
+def _stop_ray(ray) -> None:
+    try:
+        ray.shutdown()
+    except Exception as e:
+        log.debug("ray.shutdown: %s", e)
