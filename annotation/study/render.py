@@ -186,10 +186,10 @@ def render_body_frames(positions: np.ndarray, camera: Camera = Camera(), overlay
                 r_head = 0.105 * px_per_m * s[h]
                 centre = q[h] + 0.35 * (q[h] - q[J["neck"]])
                 _sphere(img, centre, r_head, SKIN_BGR, d[h], dr)
-                face = centre + 0.45 * (q[n] - q[h])  # a faint face mark in the neutral face direction
-                cv2.ellipse(img, (int(round(face[0])), int(round(face[1] + 0.2 * r_head))),
-                            (max(1, int(0.35 * r_head)), max(1, int(0.12 * r_head))), 0, 0, 180,
-                            _shade(SKIN_BGR, d[h], dr, 0.78), max(1, int(r_head / 12)), cv2.LINE_AA)
+                face = centre + 0.45 * (q[n] - q[h])  # a faint, expressionless mouth in the neutral face direction
+                y = int(round(face[1] + 0.3 * r_head))
+                cv2.line(img, (int(round(face[0] - 0.25 * r_head)), y), (int(round(face[0] + 0.25 * r_head)), y),
+                         _shade(SKIN_BGR, d[h], dr, 0.8), max(1, int(r_head / 12)), cv2.LINE_AA)
         if overlay and f >= start_overlay:
             _overlay(img, overlay)
         frames[f] = img

@@ -168,7 +168,7 @@ def import_study(results, key: dict, params) -> tuple[pd.DataFrame, pd.DataFrame
     ratings = ratings.astype({"rating": float})
     checks_df = pd.DataFrame(checks, columns=list(CHECK_COLUMNS))
     report = filter_report(verdict, workers, params, str(results), notes)
-    report += check_report(checks_df, verdict, key)
+    report += check_report(checks_df)
     kept = ~verdict["filtered"]
     counts = {"assignments": int(len(verdict)), "workers": int(len(workers)),
               "filtered_assignments": int(verdict["filtered"].sum()),
@@ -178,8 +178,9 @@ def import_study(results, key: dict, params) -> tuple[pd.DataFrame, pd.DataFrame
     return ratings, checks_df, workers, report, counts
 
 
-def check_report(checks: pd.DataFrame, verdict: pd.DataFrame, key: dict) -> str:
-    """Every failed attention check, and every assignment excluded with its reason (the whole list)."""
+def check_report(checks: pd.DataFrame) -> str:
+    """The attention checks: passed per kind, and every failed one (filter_report, above it, lists every excluded
+    worker and assignment with its reason)."""
     e = md_escape
     lines = ["## Attention checks", ""]
     if not len(checks):
@@ -194,11 +195,4 @@ def check_report(checks: pd.DataFrame, verdict: pd.DataFrame, key: dict) -> str:
             lines += [f"| {e(r.worker)} | {e(r.assignment)} | {e(r.check)} | {e(r.expected)} | {e(r.answered)} |"
                       for r in failed.itertuples(index=False)]
         lines.append("")
-    ex = verdict[verdict["filtered"]]
-    lines += [f"## Every excluded assignment ({len(ex)} of {len(verdict)})", ""]
-    if len(ex):
-        lines += ["| assignment | worker | session | reason |", "|---|---|---|---|"]
-        lines += [f"| {e(r.assignment)} | {e(r.worker)} | {e(r.clip)} | {e(r.filter_reason, None)} |"
-                  for r in ex.itertuples(index=False)]
-    lines.append("")
     return "\n".join(lines)

@@ -73,7 +73,10 @@ def export_command(cfg: dict) -> None:
     if unknown:
         raise TgtError(f"study export: unknown attention.{', attention.'.join(sorted(unknown))}; accepted: "
                        f"{', '.join(CheckParams.__dataclass_fields__)}")
-    checks = CheckParams(**{k: (str(v) if k == "reference" else int(v)) for k, v in att.items()})
+    try:
+        checks = CheckParams(**{k: (str(v) if k == "reference" else int(v)) for k, v in att.items()})
+    except (TypeError, ValueError) as e:
+        raise TgtError(f"study export: attention.mismatch, .given and .tolerance are whole numbers ({e})")
     size = _int(cfg, "size", 32)
     fps = float(cfg["fps"])
     seed = int(cfg["seed"])
@@ -146,18 +149,13 @@ def simulate_command(cfg: dict) -> None:
 
 # -- import -------------------------------------------------------------------------------------------------
 def import_command(cfg: dict) -> None:
-    from annotation.workers import FilterParams
+    from annotation.stage import _filter_params
 
     from .results import import_study
 
     check_options(cfg, IMPORT_KEYS, "study import")
     key = read_key(cfg["study"])
-    d = dict(cfg["filters"] or {})
-    unknown = set(d) - set(FilterParams.__dataclass_fields__)
-    if unknown:
-        raise TgtError(f"study import: unknown filters.{', filters.'.join(sorted(unknown))}; accepted: "
-                       f"{', '.join(FilterParams.__dataclass_fields__)}")
-    params = FilterParams(**d)
+    params = _filter_params(dict(cfg["filters"] or {}), "study import")
     results = Path(cfg["results"])
     check_can_write(cfg["out"], bool(cfg["overwrite"]))
     ratings, checks, workers, report, counts = import_study(results, key, params)

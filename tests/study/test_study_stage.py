@@ -100,7 +100,7 @@ def test_simulate_import_analyze(parallel_study, capsys):
     report = (imp / "report.md").read_text()
     for w in excluded:
         assert w in report  # every exclusion is listed with its reason
-    assert "Every excluded assignment" in report and "Failed checks" in report
+    assert "Filtered workers" in report and "Failed checks" in report
     ratings = pd.read_parquet(imp / "ratings.parquet")
     assert set(ratings["system"]) == {"ground_truth", "lively", "calm"}
     capsys.readouterr()
