@@ -87,6 +87,9 @@ def export_command(cfg: dict) -> None:
     if cfg.get("texts"):
         from tgt_dataset.speech.tts import get_tts
 
+        if any(s.name == "ground_truth" for s in specs):
+            raise TgtError("study export: ground_truth needs corpus segments (texts= have no true motion)")
+
         texts = [str(t) for t in cfg["texts"]]
         items = text_items(texts, get_tts(str(cfg["tts"])))
     else:

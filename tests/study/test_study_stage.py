@@ -21,6 +21,7 @@ TRUTH = "truth={ground_truth: 70, lively: 50, calm: 30}"
 
 
 def _cli_error(capsys, argv) -> str:
+    capsys.readouterr()
     with pytest.raises(SystemExit) as e:
         main(argv)
     assert e.value.code != 0
@@ -193,3 +194,24 @@ def test_design_checks_and_sessions():
     assert again == key  # seeded
     assert len(set(key["stimuli"])) == len(key["stimuli"]) and all(re.fullmatch(r"s[0-9a-f]{10}", s)
                                                                   for s in key["stimuli"])
+
+
+def test_texts_with_generate_folders(tmp_path, capsys):
+    """texts= are spoken by the TTS; systems from folders of `tgt generate` outputs named by item (text00, ...)."""
+    from .conftest import FPS, lifelike
+
+    for name, amp in (("a", 0.2), ("b", 0.05)):
+        for k in range(2):
+            d = tmp_path / name / f"text{k:02d}"
+            d.mkdir(parents=True)
+            np.savez(d / "motion.npz", positions=lifelike(40, amp, 1.0, k), fps=np.array(FPS))
+    out = tmp_path / "st"
+    run(["study", "export", "texts=[we built a wall,so small]", f"systems=[a:{tmp_path / 'a'},{tmp_path / 'b'}]",
+         "size=32", "sessions=2", f"out={out}", f"work={tmp_path}"])
+    key = json.loads((out / "private" / "key.json").read_text())
+    assert [it["id"] for it in key["items"]] == ["text00", "text01"] and key["systems"] == ["a", "b"]
+    assert all(it["duration"] > 0.3 for it in key["items"])
+    err = _cli_error(capsys, ["study", "export", "texts=[hello there]", f"systems=[ground_truth,a:{tmp_path / 'a'}]",
+                              f"out={tmp_path / 'st2'}", "attention.mismatch=0"])
+    assert "ground_truth needs corpus segments" in err
+    assert not (tmp_path / "st2").exists()  # nothing half-written
