@@ -30,8 +30,12 @@ class RaterParams:
     low_approval: float = 0.05  # fraction of raters whose approval history fails the worker filter
     mismatch_penalty: float = 30.0  # how much worse the mismatched-speech stimulus is than its reference
     tie_band: float = 5.0  # pairwise: "no preference" when the perceived ratings are this close
+    velocity_slope: float = 0.0  # rating points per rad/s of a stimulus's mean arm angular velocity above the
+    #   study's mean (the paper saw over-smooth, slow gestures rated low); 0: ratings ignore the motion's speed
 
     def __post_init__(self):
+        if not np.isfinite(self.velocity_slope):
+            raise TgtError(f"study simulate: velocity_slope must be a number, got {self.velocity_slope}")
         for k in ("bias_sd", "noise_sd", "stimulus_sd", "mismatch_penalty", "tie_band"):
             if not np.isfinite(getattr(self, k)) or getattr(self, k) < 0:
                 raise TgtError(f"study simulate: {k} must be a number >= 0, got {getattr(self, k)}")
@@ -125,6 +129,12 @@ def simulate_results(key: dict, input_rows: list[dict], truth: dict[str, float],
     low = set(perm[n_inatt:n_inatt + n_low].tolist()) if n_low else set()
     bias = rng.normal(0.0, p.bias_sd, size=raters)
     stim_dev = {s: float(rng.normal(0.0, p.stimulus_sd)) for s in sorted(key["stimuli"])} if p.stimulus_sd else {}
+    if p.velocity_slope:
+        vel = {s: float(st.get("arm_angular_velocity", np.nan)) for s, st in key["stimuli"].items()}
+        mean_v = float(np.nanmean(list(vel.values())))
+        for s, v in vel.items():
+            if np.isfinite(v):
+                stim_dev[s] = stim_dev.get(s, 0.0) + p.velocity_slope * (v - mean_v)
     bookkeeping = HEADER[:HEADER.index("Last7DaysApprovalRate") + 1]
     header = list(bookkeeping) + ["Input.session_id", "Input.pages", "Answer.ratings", "Approve", "Reject"]
     buf = io.StringIO()

@@ -19,7 +19,7 @@ EXPORT_KEYS = {"design", "question", "question_text", "systems", "segments", "te
                "word_selector", "robot_library", "encoder", "tts", "preset", "blend", "join", "smooth_sigma",
                "window", "sample", "rest_pause_s", "fps", "out"}
 SIMULATE_KEYS = {"study", "truth", "raters", "bias_sd", "noise_sd", "stimulus_sd", "inattentive", "low_approval",
-                 "mismatch_penalty", "tie_band", "out"}
+                 "mismatch_penalty", "tie_band", "velocity_slope", "out"}
 IMPORT_KEYS = {"study", "results", "out", "filters"}
 ANALYZE_KEYS = {"study", "imported", "alpha", "bootstrap", "include_filtered", "out"}
 
@@ -131,7 +131,8 @@ def simulate_command(cfg: dict) -> None:
     truth = parse_truth(cfg["truth"], key["systems"])
     try:
         params = RaterParams(**{k: float(cfg[k]) for k in ("bias_sd", "noise_sd", "stimulus_sd", "inattentive",
-                                                           "low_approval", "mismatch_penalty", "tie_band")})
+                                                           "low_approval", "mismatch_penalty", "tie_band",
+                                                           "velocity_slope")})
     except (TypeError, ValueError) as e:
         raise TgtError(f"study simulate: rater parameters must be numbers ({e})")
     out = Path(cfg["out"])

@@ -215,3 +215,15 @@ def test_texts_with_generate_folders(tmp_path, capsys):
                               f"out={tmp_path / 'st2'}", "attention.mismatch=0"])
     assert "ground_truth needs corpus segments" in err
     assert not (tmp_path / "st2").exists()  # nothing half-written
+
+
+def test_velocity_relation_is_found_when_ratings_follow_it(parallel_study, tmp_path):
+    """With ratings that rise with the arm angular velocity, the analysis finds the positive correlation."""
+    s = parallel_study
+    res = tmp_path / "vel.csv"
+    run(["study", "simulate", f"study={s}", "truth={ground_truth: 50, lively: 50, calm: 50}", "raters=20",
+         "velocity_slope=40", "inattentive=0", "low_approval=0", f"out={res}"])
+    run(["study", "import", f"study={s}", f"results={res}", f"out={tmp_path / 'imp'}"])
+    run(["study", "analyze", f"study={s}", f"imported={tmp_path / 'imp'}", f"out={tmp_path / 'an'}"])
+    vel = json.loads((tmp_path / "an" / "results.json").read_text())["velocity"]
+    assert vel["spearman_rho"] > 0.6 and vel["spearman_p"] < 0.01
