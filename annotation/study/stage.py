@@ -190,6 +190,10 @@ def analyze_command(cfg: dict) -> None:
     if st.get("stage") != "study_import":
         raise InputError(imp, f"expected a `tgt study import` artifact, got stage {st.get('stage')!r}")
     ratings = read_table(imp / "ratings.parquet", RATING_COLUMNS)
+    foreign = sorted(set(ratings["stimulus"]) - set(key["stimuli"]))
+    if foreign:
+        raise InputError(imp, f"{len(foreign)} rated stimuli (e.g. {foreign[0]}) are not in the key of study "
+                         f"{cfg['study']}: imported from another study's results?")
     if not cfg["include_filtered"]:
         ratings = ratings[~ratings["filtered"].astype(bool)]
     if not len(ratings):

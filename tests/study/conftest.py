@@ -60,10 +60,10 @@ def build_study_inputs(root: Path, n_segments: int = 4) -> dict:
     return {"corpus": root / "corpus", "audio_dir": audio, "systems": systems}
 
 
-def export_args(inputs: dict, out: Path, design: str = "parallel", extra=()) -> list[str]:
+def export_args(inputs: dict, out: Path, design: str = "parallel", extra=(), segments: int = 4) -> list[str]:
     systems = ",".join(["ground_truth"] + [f"{k}:{v}" for k, v in inputs["systems"].items()])
     return ["study", "export", f"corpus={inputs['corpus']}", f"audio_dir={inputs['audio_dir']}",
-            f"systems=[{systems}]", "segments=4", "sessions=3", "size=48", f"design={design}", f"out={out}",
+            f"systems=[{systems}]", f"segments={segments}", "sessions=3", "size=48", f"design={design}", f"out={out}",
             f"work={out.parent}", *extra]
 
 

@@ -174,6 +174,14 @@ def test_one_line_errors(parallel_study, tmp_path, capsys, study_inputs):
     assert str(bad) in err and "WorkerId" in err
     err = _cli_error(capsys, ["study", "analyze", f"study={tmp_path}", f"out={tmp_path / 'an'}"])
     assert str(tmp_path) in err
+    # the ratings of one study analysed against another study's key
+    other = tmp_path / "other"
+    run(export_args(study_inputs, other, extra=["attention.given=0", "attention.mismatch=0"], segments=2))
+    run(["study", "simulate", f"study={parallel_study}", TRUTH, "raters=6", f"out={tmp_path / 'r.csv'}"])
+    run(["study", "import", f"study={parallel_study}", f"results={tmp_path / 'r.csv'}", f"out={tmp_path / 'imp'}"])
+    err = _cli_error(capsys, ["study", "analyze", f"study={other}", f"imported={tmp_path / 'imp'}",
+                              f"out={tmp_path / 'an2'}"])
+    assert "not in the key" in err and "imported" in err
 
 
 def test_design_checks_and_sessions():
