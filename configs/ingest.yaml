@@ -20,6 +20,9 @@ image_height: null      # pixels of the source video; the pixel thresholds below
 image_width: null       # pixels; with image_height, normalised OpenPose coordinates are stored as pixels (else as image_norm)
 keypoints: auto         # OpenPose joint layout: auto (from the geometry; stops when unsure) | body25 | body25b | coco18
 coordinates: auto       # OpenPose coordinates: auto (by their range) | pixels | unit (0..1, --keypoint_scale 3) | signed (-1..1, 4)
+executor: local         # local: this machine's process pool (workers) | ray: a Ray cluster (docs/executor.md)
+ray_address: null       # executor=ray: join this running cluster (e.g. 10.0.0.1:6379); null starts a local Ray of `workers` CPUs
+resume: auto            # keep finished videos in .<out>.partial-<key>/ so a rerun after a crash redoes only the rest (auto: with ray)
 on_error: raise         # raise: stop at the first unreadable file; skip: record it in the report and go on
 with_truth: true        # synth: carry the ground-truth gestures of truth/ into the corpus
 copy_audio: true        # write each video's audio into the corpus as 16-bit mono WAV (audio.parquet lists them)

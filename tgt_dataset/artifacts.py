@@ -72,6 +72,9 @@ class ArtifactWriter:
         self.path = path
         self.stage = stage
         self.counts: dict[str, int | float] = {}
+        # input name -> sha256 the stage computed while reading it (provenance.sha256_input's value): the
+        # input is then not read a second time for `_stage.json`
+        self.input_sha256: dict[str, str] = {}
 
     def write_table(self, name: str, df: pd.DataFrame) -> Path:
         p = self.path / f"{name}.parquet"
@@ -184,7 +187,10 @@ def artifact_writer(out, stage: str, *, inputs: dict | None = None, config: dict
     writer = ArtifactWriter(tmp, stage)
     try:
         yield writer
-        record = stage_record(stage, inputs or {}, config or {}, writer.counts, file_manifest(tmp))
+        known = {k: v for k, v in writer.input_sha256.items() if (inputs or {}).get(k)}
+        record = stage_record(stage, {k: v for k, v in (inputs or {}).items() if k not in known}, config or {},
+                              writer.counts, file_manifest(tmp))
+        record["inputs"].update({k: {"path": str(inputs[k]), "sha256": v} for k, v in known.items()})
         write_json(tmp / STAGE_FILE, record)
         if out.exists():
             check_can_write(out, overwrite, inputs)  # again: the folder may have changed while the stage ran

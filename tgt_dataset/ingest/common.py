@@ -81,6 +81,7 @@ class Clip:
     notes: list[str] = field(default_factory=list)
     stats: dict = field(default_factory=dict)
     sources: tuple[str, ...] = ()  # files it was read from
+    input_sha256: dict = field(default_factory=dict)  # folder -> {file: sha256} of files the reader hashed
 
 
 def slice_stream(seq: PoseSequence, start: float, end: float) -> PoseSequence:

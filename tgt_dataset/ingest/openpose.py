@@ -89,6 +89,7 @@ class OpenPoseVideo:
     coordinates: str = "pixels"  # what the files hold: pixels | unit (0..1) | signed (-1..1)
     space: str = "image_px"  # of the arrays: image_px, or image_norm (0..1 of the frame's width and height)
     notes: tuple[str, ...] = ()
+    file_sha256: dict | None = None  # file name -> sha256 of the bytes read (the fast reader), for provenance
 
     @property
     def n_frames(self) -> int:
@@ -383,7 +384,30 @@ def read_openpose_folder(folder, *, name: str | None = None, max_jump: float = 1
     """Read one video's OpenPose JSON folder and follow its main speaker (see track_speaker).
 
     keypoints: auto | body25 | body25b | coco18 (the module doc); coordinates: auto | pixels | unit | signed;
-    image_size: (width, height) in pixels, to turn normalised coordinates into pixels."""
+    image_size: (width, height) in pixels, to turn normalised coordinates into pixels.
+    The fast reader (openpose_fast.py: orjson, every frame read once, the whole video in arrays) gives the
+    same video as the reference reader below; anything it does not expect (a malformed file, odd sizes) is
+    read again by the reference reader, whose checks name the problem."""
+    if keypoints not in KEYPOINTS_OPTIONS:
+        raise TgtError(f"keypoints={keypoints!r}; expected one of {', '.join(KEYPOINTS_OPTIONS)}")
+    if coordinates not in COORDINATES_OPTIONS:
+        raise TgtError(f"coordinates={coordinates!r}; expected one of {', '.join(COORDINATES_OPTIONS)}")
+    from .openpose_fast import read_fast
+
+    v = read_fast(folder, name=name, max_jump=max_jump, reacquire=reacquire, frames=frames, keypoints=keypoints,
+                  coordinates=coordinates, image_size=image_size)
+    if v is not None:
+        return v
+    return read_openpose_folder_reference(folder, name=name, max_jump=max_jump, reacquire=reacquire,
+                                          frames=frames, keypoints=keypoints, coordinates=coordinates,
+                                          image_size=image_size)
+
+
+def read_openpose_folder_reference(folder, *, name: str | None = None, max_jump: float = 1.0,
+                                   reacquire: int = 25, frames: list[tuple[int, Path]] | None = None,
+                                   keypoints: str = "auto", coordinates: str = "auto",
+                                   image_size: tuple[float, float] | None = None) -> OpenPoseVideo:
+    """The reference reader: one frame at a time, every check on every value (the errors' wording)."""
     if keypoints not in KEYPOINTS_OPTIONS:
         raise TgtError(f"keypoints={keypoints!r}; expected one of {', '.join(KEYPOINTS_OPTIONS)}")
     if coordinates not in COORDINATES_OPTIONS:

@@ -180,5 +180,7 @@ def cut_clips(job: Job, params: IngestParams, v, video_streams: dict, plans, *, 
                  "keypoints": v.layout, "coordinates": v.coordinates}
         clips.append(Clip(segment=seg, streams=streams, detector_2d=True, n_people=n_people,
                           image_height=params.image_height, notes=notes, stats=stats,
-                          sources=tuple(x for _, x in job.inputs)))
+                          sources=tuple(x for _, x in job.inputs),
+                          # the frames' hashes once per video (the first clip), for the input's provenance
+                          input_sha256={} if clips or not v.file_sha256 else {job.get("poses"): v.file_sha256}))
     return clips

@@ -8,8 +8,13 @@ decides (on_error) whether to stop or to skip the video.
 
 from __future__ import annotations
 
+import hashlib
 import logging
+import os
+import pickle
+import shutil
 import traceback
+import uuid
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -53,6 +58,14 @@ class JobResult:
     audio: dict | None = None
     error: str | None = None
     skeletons: dict = field(default_factory=dict)  # name -> definition of every skeleton the shards use
+    # sha256 of the input files the worker read whole anyway (folder -> {file name: hex}): the stage's
+    # provenance hash of the input folder then reads each of them once, not twice
+    input_sha256: dict = field(default_factory=dict)
+
+    @property
+    def frames(self) -> int:
+        """Frames stored (kept clips), for the executor's progress."""
+        return sum(c.frames for c in self.clips if c.kept)
 
 
 def primary_stream(streams: dict) -> PoseSequence | None:
@@ -144,9 +157,92 @@ def run_job(job: Job, *, params: IngestParams, out_dir: str) -> JobResult:
         for sid, streams in shards:  # only once the whole video has been read: no half video on error
             write_shard(out_dir, sid, streams)
         used = {seq.skeleton for _, streams in shards for seq in streams.values()}
-        return JobResult(job, outcomes, audio, skeletons={n: skeleton_record(n) for n in sorted(used)})
+        hashes: dict = {}
+        for c in clips:
+            for folder, files in c.input_sha256.items():
+                hashes.setdefault(folder, {}).update(files)
+        return JobResult(job, outcomes, audio, skeletons={n: skeleton_record(n) for n in sorted(used)},
+                         input_sha256=hashes)
     except TgtError as e:
         return JobResult(job, error=str(e))
     except Exception as e:  # a reader bug or an input we did not foresee: still name the file
         log.debug("unexpected error in %s:\n%s", job.label, traceback.format_exc())
         return JobResult(job, error=f"{job.label}: unexpected {type(e).__name__}: {e}")
+
+
+# --- resumable shard cache ---------------------------------------------------------------------------------------
+# With resume on, a worker writes a video's shards (and audio) into `<cache>/<entry>/` instead of the artifact's
+# temporary folder, with the video's JobResult beside them, and renames the entry into place only when the video
+# is complete: an entry is whole or absent, whatever kills the worker or the driver. A rerun finds the entries
+# of videos already done and returns their results without reading the video again (when its files are
+# unchanged: same names, sizes and modification times). The stage links the entries' files into the artifact.
+
+CACHE_RESULT = "result.pkl"
+_CACHE_FORMAT = 1
+
+
+def cache_entry(cache_dir, job: Job) -> Path:
+    """The folder of one job's finished output in the shard cache."""
+    safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in job.video)[:80].lstrip(".") or "video"
+    key = hashlib.sha256(repr((job.source, job.video, job.inputs)).encode()).hexdigest()[:12]
+    return Path(cache_dir) / f"{safe}-{key}"
+
+
+def job_fingerprint(job: Job) -> str:
+    """What a cached result depends on besides the options: each input's names, sizes and mtimes."""
+    h = hashlib.sha256()
+    for role, path in job.inputs:
+        h.update(f"{role}\0{path}\0".encode())
+        try:
+            st = os.stat(path)
+        except OSError:
+            h.update(b"missing\0")
+            continue
+        h.update(f"{st.st_size}\0{st.st_mtime_ns}\0".encode())
+        if os.path.isdir(path):
+            with os.scandir(path) as it:
+                for e in sorted(it, key=lambda e: e.name):
+                    try:
+                        s = e.stat()
+                    except OSError:
+                        continue
+                    h.update(f"{e.name}\0{s.st_size}\0{s.st_mtime_ns}\0".encode())
+    return h.hexdigest()
+
+
+def load_cached(entry: Path, fingerprint: str) -> JobResult | None:
+    """The JobResult of a finished entry, or None when there is none or it is stale or unreadable."""
+    f = entry / CACHE_RESULT
+    if not f.is_file():
+        return None
+    try:
+        with open(f, "rb") as fh:
+            fmt, fp, result = pickle.load(fh)  # our own file, written by run_job_cached
+    except Exception:
+        return None
+    return result if fmt == _CACHE_FORMAT and fp == fingerprint and isinstance(result, JobResult) else None
+
+
+def run_job_cached(job: Job, *, params: IngestParams, cache_dir: str) -> JobResult:
+    """run_job, through the resumable shard cache (see above). Failed videos are not cached: a rerun retries
+    them."""
+    entry = cache_entry(cache_dir, job)
+    fp = job_fingerprint(job)
+    done = load_cached(entry, fp)
+    if done is not None:
+        return done
+    tmp = entry.parent / f".{entry.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+    tmp.mkdir()  # not parents: the cache folder is the stage's, never recreated here
+    try:
+        result = run_job(job, params=params, out_dir=str(tmp))
+        if result.error:
+            return result
+        with open(tmp / CACHE_RESULT, "wb") as fh:
+            pickle.dump((_CACHE_FORMAT, fp, result), fh, protocol=pickle.HIGHEST_PROTOCOL)
+        if entry.exists():  # stale (its files changed): replaced
+            shutil.rmtree(entry, ignore_errors=True)
+        os.replace(tmp, entry)
+        return result
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)

@@ -8,7 +8,11 @@ the folder is renamed into place only when all of it succeeded (nothing is left 
 
 from __future__ import annotations
 
+import hashlib
+import json
 import logging
+import os
+import shutil
 from contextlib import closing
 from dataclasses import dataclass
 from functools import partial
@@ -19,11 +23,12 @@ import pandas as pd
 from tgt_dataset.artifacts import artifact_writer, check_can_write
 from tgt_dataset.corpus import gestures_frame, segments_frame, words_frame
 from tgt_dataset.errors import TgtError
-from tgt_dataset.executor import iter_videos
+from tgt_dataset.executor import check_executor, iter_videos
+from tgt_dataset.provenance import STAGE_FILE, sha256_file
 
 from .clean import CleanParams, ClipThresholds
 from .common import SOURCES, IngestParams
-from .process import run_job
+from .process import JobResult, cache_entry, run_job, run_job_cached
 from .report import report_frame, report_markdown, report_rows
 from .skeleton_store import SKELETONS_FILE
 from .sources import adapter
@@ -33,7 +38,7 @@ ON_ERROR = ("raise", "skip")
 INGEST_KEYS = {"source", "input", "out", "words", "audio", "words_format", "tier", "word_time_unit", "fps",
                "clip_seconds", "split_pause", "speaker", "split", "image_height", "on_error", "with_truth",
                "copy_audio", "keep_raw", "track", "bvh_unit", "filters", "clean", "keypoints", "coordinates",
-               "image_width"}
+               "image_width", "executor", "ray_address", "resume"}
 from tgt_dataset.config import COMMON_KEYS  # noqa: E402
 
 
@@ -51,32 +56,135 @@ class IngestSummary:
 
 
 def ingest(source: str, input_path, out, params: IngestParams, *, workers: int = 1, on_error: str = "raise",
-           overwrite: bool = False, config: dict | None = None) -> IngestSummary:
-    """Ingest `input_path` with adapter `source` into the corpus artifact `out` (see the module doc)."""
+           overwrite: bool = False, config: dict | None = None, executor: str = "local",
+           ray_address: str | None = None, resume="auto") -> IngestSummary:
+    """Ingest `input_path` with adapter `source` into the corpus artifact `out` (see the module doc).
+
+    executor: local (process pool of `workers`) | ray (docs/executor.md; `ray_address` joins a cluster).
+    resume: auto (on with ray) | true | false: finished videos wait in a shard cache beside `out`
+    (`.<out>.partial-<key>/`, key: the inputs and options) that a rerun after a crash or an error reuses;
+    it is removed once the artifact is in place."""
     if on_error not in ON_ERROR:
         raise TgtError(f"on_error={on_error!r}; expected raise or skip")
     if source not in SOURCES:
         raise TgtError(f"unknown source {source!r}; expected one of {', '.join(SOURCES)}")
+    check_executor(executor, ray_address)
+    use_cache = resume_enabled(resume, executor)
     inputs = {"input": input_path, "words": params.words, "audio": params.audio}
     check_can_write(out, overwrite, inputs)
     if not Path(input_path).exists():
         raise TgtError(f"input {input_path} does not exist")
     jobs = adapter(source).list_jobs(input_path, params)
     log.info("%s: %d job(s) from %s", source, len(jobs), input_path)
-    with artifact_writer(out, "ingest", inputs=inputs, config=config or {}, overwrite=overwrite) as w:
-        fn = partial(run_job, params=params, out_dir=str(w.path))
-        results = []
-        # closing(): on an error the pool is shut down (running jobs finish) before the temporary folder is
-        # removed, so no worker writes into it afterwards
-        with closing(iter_videos(fn, jobs, workers, desc=f"ingest {source}")) as it:
-            for r in it:
-                if r.error:
-                    if on_error == "raise":
-                        raise TgtError(f"{r.error} (on_error=skip records it and goes on)")
-                    log.warning("skipped %s: %s", r.job.video, r.error)
-                results.append(r)
-        summary = _write(w, results, source, input_path, params)
+    cache = shard_cache_dir(out, source, input_path, params) if use_cache else None
+    try:
+        with artifact_writer(out, "ingest", inputs=inputs, config=config or {}, overwrite=overwrite) as w:
+            if cache is not None:
+                cache.mkdir(exist_ok=True)
+                fn = partial(run_job_cached, params=params, cache_dir=str(cache))
+            else:
+                fn = partial(run_job, params=params, out_dir=str(w.path))
+            results = []
+            # closing(): on an error the workers are stopped before the temporary folder is removed, so no
+            # worker writes into it afterwards
+            with closing(iter_videos(fn, jobs, workers, desc=f"ingest {source}", executor=executor,
+                                     ray_address=ray_address, count=_frames, crashed=_crashed)) as it:
+                for r in it:
+                    if r.error:
+                        if on_error == "raise":
+                            raise TgtError(f"{r.error} (on_error=skip records it and goes on)")
+                        log.warning("skipped %s: %s", r.job.video, r.error)
+                    elif cache is not None:
+                        _link_entry(cache_entry(cache, r.job), w.path)
+                    results.append(r)
+            summary = _write(w, results, source, input_path, params)
+            digest = folder_sha256(input_path, results)
+            if digest is not None:
+                w.input_sha256["input"] = digest
+    except BaseException:
+        if cache is not None and cache.is_dir():
+            kept = sum(1 for p in cache.iterdir() if not p.name.startswith("."))
+            if kept:
+                log.warning("%d finished video(s) kept in %s: the same command again redoes only the others",
+                            kept, cache)
+        raise
+    if cache is not None:
+        shutil.rmtree(cache, ignore_errors=True)
     return summary
+
+
+def _frames(r: JobResult) -> int:
+    return r.frames
+
+
+def _crashed(job, message: str) -> JobResult:
+    """A video whose worker died on every retry: reported like an unreadable one (on_error decides)."""
+    return JobResult(job, error=f"{job.label}: {message}")
+
+
+def resume_enabled(resume, executor: str) -> bool:
+    if resume is None or resume == "auto":
+        return executor == "ray"
+    if isinstance(resume, bool):
+        return resume
+    if str(resume).lower() in ("true", "false"):
+        return str(resume).lower() == "true"
+    raise TgtError(f"resume={resume!r}; expected auto, true or false")
+
+
+def shard_cache_dir(out, source: str, input_path, params: IngestParams) -> Path:
+    """`.<out name>.partial-<key>` beside `out`; key: what the videos' results depend on (source, input
+    folder, options, tgt version), so a rerun with other options never reuses another run's shards."""
+    from tgt_dataset import __version__
+
+    out = Path(out).resolve()
+    key = hashlib.sha256(json.dumps([source, os.path.abspath(input_path), repr(params), __version__]).encode())
+    return out.parent / f".{out.name}.partial-{key.hexdigest()[:16]}"
+
+
+def _link_entry(entry: Path, dest: Path) -> None:
+    """The files of a finished cache entry into the artifact's temporary folder: hard links (no copy; the
+    entry stays whole until the artifact is in place), copies across file systems."""
+    for sub in sorted(entry.iterdir()):
+        if not sub.is_dir():
+            continue
+        (dest / sub.name).mkdir(exist_ok=True)
+        for f in sorted(sub.iterdir()):
+            target = dest / sub.name / f.name
+            try:
+                os.link(f, target)
+            except OSError:
+                shutil.copyfile(f, target)
+
+
+def folder_sha256(input_path, results) -> str | None:
+    """provenance.sha256_input of a plain input folder, reusing the hashes the workers computed while they
+    read the files (each file is read once); files no worker read are hashed here. None for a file or an
+    artifact input (the artifact writer hashes those as before)."""
+    root = os.path.abspath(input_path)
+    if not os.path.isdir(root) or os.path.isfile(os.path.join(root, STAGE_FILE)):
+        return None
+    known: dict[str, str] = {}
+    for r in results:
+        for folder, files in r.input_sha256.items():
+            rel = os.path.relpath(os.path.abspath(folder), root)
+            prefix = "" if rel == "." else rel.replace(os.sep, "/") + "/"
+            for name, digest in files.items():
+                known[prefix + name] = digest
+    files = {}
+    # the same files as provenance.file_manifest (every file under root, symlinked folders not entered)
+    for dirpath, dirnames, filenames in os.walk(root):
+        rel = os.path.relpath(dirpath, root)
+        prefix = "" if rel == "." else rel.replace(os.sep, "/") + "/"
+        for name in filenames:
+            if name == STAGE_FILE:
+                continue
+            full = os.path.join(dirpath, name)
+            if not os.path.isfile(full):
+                continue
+            key = prefix + name
+            files[key] = known.get(key) or sha256_file(Path(full))
+    return hashlib.sha256(json.dumps(files, sort_keys=True).encode()).hexdigest()
 
 
 def _write(w, results, source: str, input_path, params: IngestParams) -> IngestSummary:
@@ -163,10 +271,21 @@ def _dataclass_from(cls, values: dict, group: str):
     return cls(**out)
 
 
+RUN_KEYS = ("executor", "ray_address", "resume")  # how it runs, not what it makes: not in _stage.json
+
+
+def run_config(cfg: dict) -> dict:
+    """The config recorded in `_stage.json`: without the keys that only say how the run was executed, so the
+    artifact's bytes are the same whichever executor made it."""
+    return {k: v for k, v in cfg.items() if k not in RUN_KEYS}
+
+
 def ingest_command(cfg: dict) -> None:
     params = params_from_config(cfg)
     summary = ingest(params.source, cfg["input"], cfg["out"], params, workers=int(cfg["workers"]),
-                     on_error=str(cfg["on_error"]), overwrite=bool(cfg["overwrite"]), config=cfg)
+                     on_error=str(cfg["on_error"]), overwrite=bool(cfg["overwrite"]), config=run_config(cfg),
+                     executor=str(cfg.get("executor") or "local"), ray_address=cfg.get("ray_address") or None,
+                     resume=cfg.get("resume", "auto"))
     if summary.errors:
         print(f"{summary.errors} unreadable file(s) skipped: see {cfg['out']}/report.md")
     print(summary.line())

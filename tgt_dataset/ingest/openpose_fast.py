@@ -1,0 +1,463 @@
+"""The fast OpenPose folder reader: the same OpenPoseVideo as `openpose.read_openpose_folder_reference`, at
+close to the JSON parser's speed.
+
+Each frame file is opened once: its bytes are hashed (sha256, for the input's provenance) and parsed with orjson;
+only the four 2D keypoint arrays of each person are taken, appended to one flat list per video and turned into
+a (people, joints, 3) array a chunk of frames at a time. Everything after that (coordinates, layout, BODY_25B,
+the speaker's tracking, the stacking of the speaker's arrays) runs on whole-video arrays with the reference's
+operations and dtypes, so the values are the same bit for bit.
+
+Whatever this reader does not expect (a file it cannot parse, a size cap passed, a list of the wrong length, a
+non-number, a non-finite value, a folder listing the reference would refuse, a frame or layout check that would
+fail) makes it return None: the reference reader then reads the video and raises the error with its wording.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import numpy as np
+import orjson
+
+from tgt_dataset.input_guard import cap
+from tgt_dataset.skeletons import get_skeleton
+
+from .openpose import (_FRAME_RE, BODY_SKELETONS, LAYOUTS, NATIVE_SKELETON, UNIT_MAX, UPPER_NAMES, OpenPoseVideo,
+                       _check_coordinates, _layout_votes, detect_layout)
+
+_PARTS = (("face_keypoints_2d", 70), ("hand_left_keypoints_2d", 21), ("hand_right_keypoints_2d", 21))
+_EXTRA = sum(n for _, n in _PARTS)  # joints after the body in a person's row
+_CHUNK_VALUES = 1 << 18  # floats collected before they become an array (bounded list memory)
+
+
+def _frame_names(folder: str) -> list[tuple[int, str]] | None:
+    """list_frame_files as (frame number, file name), or None where the reference would raise."""
+    try:
+        it = os.scandir(folder)
+    except OSError:
+        return None
+    out = []
+    with it:
+        for e in it:
+            name = e.name
+            if not name.endswith(".json"):
+                continue
+            try:
+                if not e.is_file():
+                    continue
+            except OSError:
+                continue
+            m = _FRAME_RE.search(name.removesuffix(".json").removesuffix("_keypoints"))
+            if m is None:
+                return None
+            out.append((int(m.group(1)), name))
+    out.sort()
+    for (a, _), (b, _) in zip(out, out[1:]):
+        if a == b:
+            return None
+    return out
+
+
+def _seen(kp: np.ndarray) -> np.ndarray:
+    return (kp[..., 2] > 0) & ~((kp[..., 0] == 0) & (kp[..., 1] == 0))
+
+
+def _xy(kp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """openpose._xy on (..., J, 3)."""
+    xy = kp[..., :2].astype(np.float32)
+    c = np.clip(kp[..., 2], 0.0, 1.0).astype(np.float32)
+    missing = (c <= 0) | ((kp[..., 0] == 0) & (kp[..., 1] == 0))
+    xy[missing] = np.nan
+    c[missing] = 0.0
+    return xy, c
+
+
+def _parse(folder: str, names: list[tuple[int, str]]):
+    """Read and parse every frame. Returns (A (N, W, 3) float64, has (N, 3) bool, frame row of each person,
+    n_people (T,), present (T,), n_body, hashes) or None."""
+    limit = cap("openpose_json")
+    first = names[0][0]
+    t = names[-1][0] - first + 1
+    n_people = np.zeros(t, dtype=np.int64)
+    present = np.zeros(t, dtype=bool)
+    hashes: dict[str, str] = {}
+    zeros = {n: [0.0] * (3 * n) for _, n in _PARTS}
+    loads, sha256 = orjson.loads, hashlib.sha256
+    vals: list = []
+    chunks: list[np.ndarray] = []
+    has: list[tuple[bool, bool, bool]] = []
+    rows: list[int] = []
+    nb3 = None
+    for n, fname in names:
+        try:
+            with open(os.path.join(folder, fname), "rb") as f:
+                if os.fstat(f.fileno()).st_size > limit:
+                    return None
+                data = f.read()
+        except OSError:
+            return None
+        if not data or len(data) > limit:
+            return None
+        hashes[fname] = sha256(data).hexdigest()
+        try:
+            obj = loads(data)
+        except orjson.JSONDecodeError:
+            return None
+        if type(obj) is not dict:
+            return None
+        people = obj.get("people")
+        if type(people) is not list:
+            return None
+        row = n - first
+        present[row] = True
+        count = 0
+        for person in people:
+            if type(person) is not dict:
+                return None
+            body = person.get("pose_keypoints_2d")
+            if body is None:
+                continue
+            if type(body) is not list:
+                return None
+            if not body:
+                continue
+            if nb3 is None:
+                if len(body) not in (75, 54):
+                    return None
+                nb3 = len(body)
+            elif len(body) != nb3:
+                return None
+            vals += body
+            flags = []
+            for key, k in _PARTS:
+                part = person.get(key)
+                if part is None or (type(part) is list and not part):
+                    vals += zeros[k]
+                    flags.append(False)
+                elif type(part) is list and len(part) == 3 * k:
+                    vals += part
+                    flags.append(True)
+                else:
+                    return None
+            has.append(tuple(flags))
+            rows.append(row)
+            count += 1
+        n_people[row] = count
+        if len(vals) >= _CHUNK_VALUES:
+            chunk = _to_array(vals)
+            if chunk is None:
+                return None
+            chunks.append(chunk)
+            vals = []
+    if vals:
+        chunk = _to_array(vals)
+        if chunk is None:
+            return None
+        chunks.append(chunk)
+    n_body = (nb3 or 0) // 3
+    width = n_body + _EXTRA
+    a = np.concatenate(chunks).reshape(-1, width, 3) if chunks else np.zeros((0, width, 3))
+    has_arr = np.array(has, dtype=bool).reshape(-1, 3)
+    return a, has_arr, np.array(rows, dtype=np.int64), n_people, present, n_body or None, hashes
+
+
+def _to_array(vals: list) -> np.ndarray | None:
+    try:
+        a = np.array(vals, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError):
+        return None
+    if a.ndim != 1 or not np.isfinite(a).all():
+        return None
+    return a
+
+
+def _coordinates(a: np.ndarray, rows: np.ndarray, t: int) -> str | None:
+    """openpose.detect_coordinates on the whole video; None where it would raise."""
+    seen = _seen(a)
+    if not seen.any():
+        return "pixels"
+    xy = a[..., :2]
+    big = np.where(seen[..., None], np.abs(xy), -np.inf).max(axis=(1, 2))
+    small = np.where(seen[..., None], xy, np.inf).min(axis=(1, 2))
+    count = seen.sum(axis=1)
+    fmax = np.full(t, -np.inf)
+    fmin = np.full(t, np.inf)
+    np.maximum.at(fmax, rows, big)
+    np.minimum.at(fmin, rows, small)
+    fcount = np.bincount(rows, weights=count, minlength=t)
+    valid = fcount > 0
+    lo, hi = float(fmin[valid].min()), max(0.0, float(fmax[valid].max()))
+    if hi == 0.0:
+        return "pixels"
+    if hi > UNIT_MAX:
+        if (valid & (fmax <= UNIT_MAX) & (fcount >= 3)).any():
+            return None  # some frames normalised, others in pixels: the reference names the frames
+        return "pixels"
+    return "signed" if lo < 0 else "unit"
+
+
+def _rescale(a: np.ndarray, coordinates: str, size) -> np.ndarray:
+    out = a.copy()
+    seen = _seen(a)
+    xy = out[seen, :2]
+    if coordinates == "signed":
+        xy = 0.5 * (xy + 1.0)
+    if size is not None:
+        xy = xy * (np.array(size, dtype=np.float64) - 1.0)
+    out[seen, :2] = xy
+    return out
+
+
+def _body25b_to_body25(kp: np.ndarray) -> np.ndarray:
+    """openpose._body25b_to_body25 on (N, 25, 3)."""
+    src = get_skeleton("openpose_body25b")
+    dst = get_skeleton("openpose_body25")
+    out = np.zeros((len(kp), 25, 3))
+    for i, n in enumerate(dst.joint_names):
+        if n in src.joint_names:
+            out[:, i] = kp[:, src.joint_names.index(n)]
+    seen = _seen(kp)
+    for name, (ja, jb) in (("Neck", ("LShoulder", "RShoulder")), ("MidHip", ("LHip", "RHip"))):
+        ia, ib = src.index(ja), src.index(jb)
+        both = seen[:, ia] & seen[:, ib]
+        out[both, dst.index(name), :2] = 0.5 * (kp[both, ia, :2] + kp[both, ib, :2])
+        out[both, dst.index(name), 2] = np.minimum(kp[both, ia, 2], kp[both, ib, 2])
+    return out
+
+
+def track_speaker_video(bodies: np.ndarray, rows: np.ndarray, n_people: np.ndarray, upper: list[int], *,
+                        max_jump: float, reacquire: int, mirror: list[int], default_scale: float = 100.0,
+                        min_scale: float = 1.0) -> list[int | None]:
+    """openpose.track_speaker on a whole video's (N, J, 3) float32 bodies (people in frame order; `rows`: the
+    frame of each): the same choices, with the same float32 operations.
+
+    The tracker is sequential, but its state after choosing a person whose upper joints are all seen (and whose
+    shoulder width counts) is that person alone: the last pose is theirs, the scale their shoulder width, no
+    frame lost. For every such "complete" person the tracker's next choice is computed at once, for all of
+    them together, over the `reacquire` + 1 frames that follow (after those it chooses afresh by confidence).
+    The walk then jumps from choice to choice; only after an incomplete person does it step frame by frame as
+    the reference does, until the next complete one."""
+    t = len(n_people)
+    out: list[int | None] = [None] * t
+    pmax = int(n_people.max()) if t else 0
+    if pmax == 0:
+        return out
+    u = len(upper)
+    offsets = np.concatenate([[0], np.cumsum(n_people)[:-1]])
+    local = np.arange(len(rows)) - offsets[rows]
+    ups = np.full((t, pmax, u, 3), np.nan, dtype=np.float32)
+    ups[rows, local] = bodies[:, upper]
+    lab = np.ascontiguousarray(np.stack([ups[..., :2], ups[:, :, mirror, :2]], axis=1))  # (T, 2, P, U, 2)
+    with np.errstate(invalid="ignore"):
+        w = np.hypot(ups[..., 2, 0] - ups[..., 5, 0], ups[..., 2, 1] - ups[..., 5, 1]).astype(np.float64)
+        complete = ~np.isnan(ups[..., :2]).any(axis=(-1, -2)) & np.isfinite(w) & (w > min_scale)
+    frame_with_people = np.flatnonzero(n_people > 0)
+    horizon = int(reacquire) + 1  # frames after a choice that are matched by distance
+    nxt_t = np.full((t, pmax), -2, dtype=np.int64)  # -2: not computed (incomplete), -1: none within the horizon
+    nxt_k = np.full((t, pmax), -1, dtype=np.int64)
+    if 0 < horizon <= 256:
+        cs, cj = np.nonzero(complete)
+        step = max(1, 65536 // (horizon * pmax * u))
+        offs = np.arange(1, horizon + 1)
+        for lo in range(0, len(cs), step):
+            s_, j_ = cs[lo:lo + step], cj[lo:lo + step]
+            tt = s_[:, None] + offs[None]
+            inside = tt < t
+            ttc = np.minimum(tt, t - 1)
+            last = ups[s_, j_, :, :2]  # (C, U, 2)
+            with np.errstate(invalid="ignore"):
+                d = np.sqrt(((lab[ttc] - last[:, None, None, None]) ** 2).sum(axis=-1))  # (C, O, 2, P, U)
+            seen = ~np.isnan(d)
+            n = seen.sum(axis=-1)
+            mean = np.where(n > 0, np.where(seen, d, 0.0).sum(axis=-1) / np.maximum(n, 1), np.inf)
+            dist = mean.min(axis=2)  # (C, O, P)
+            k = np.argmin(dist, axis=2)
+            dk = np.take_along_axis(dist, k[..., None], axis=2)[..., 0]
+            acc = inside & (n_people[ttc] > 0) & (dk <= max_jump * w[s_, j_][:, None])
+            hit = acc.any(axis=1)
+            first = np.argmax(acc, axis=1)
+            nxt_t[s_, j_] = np.where(hit, s_ + first + 1, -1)
+            nxt_k[s_, j_] = np.where(hit, k[np.arange(len(s_)), first], -1)
+
+    def argmax_conf(i: int) -> int:  # the reference's expression, on the frame's own people
+        return int(np.argmax(ups[i, :n_people[i], :, 2].mean(axis=1)))
+
+    def first_with_people(i: int) -> int:
+        j = np.searchsorted(frame_with_people, i)
+        return int(frame_with_people[j]) if j < len(frame_with_people) else t
+
+    last = None
+    scale = default_scale
+    lost = 0
+    i = 0
+    while i < t:
+        if last is not None and lost == 0 and i > 0 and out[i - 1] is not None and \
+                nxt_t[i - 1, out[i - 1]] != -2:
+            s_, j_ = i - 1, out[i - 1]  # just chose a complete person: jump to the next choice
+            nt = int(nxt_t[s_, j_])
+            if nt >= 0:
+                k = int(nxt_k[s_, j_])
+            else:
+                nt = first_with_people(s_ + horizon + 1)
+                if nt >= t:
+                    break
+                k = argmax_conf(nt)
+            out[nt] = k
+            cur = ups[nt, k, :, :2]
+            last = np.where(np.isnan(cur), last, cur)
+            wk = float(w[nt, k])
+            if np.isfinite(wk) and wk > min_scale:
+                scale = wk
+            lost = 0
+            i = nt + 1
+            continue
+        p = int(n_people[i])
+        if p == 0:
+            lost += 1
+            i += 1
+            continue
+        if last is None or lost > reacquire:
+            k = argmax_conf(i)
+        else:
+            d = np.sqrt(((lab[i, :, :p] - last) ** 2).sum(axis=-1))
+            seen = ~np.isnan(d)
+            n = seen.sum(axis=-1)
+            mean = np.where(n > 0, np.where(seen, d, 0.0).sum(axis=-1) / np.maximum(n, 1), np.inf)
+            dist = mean.min(axis=0)
+            k = int(np.argmin(dist))
+            if not dist[k] <= max_jump * scale:
+                lost += 1
+                i += 1
+                continue
+        out[i] = k
+        lost = 0
+        cur = ups[i, k, :, :2]
+        last = cur if last is None else np.where(np.isnan(cur), last, cur)
+        wk = float(np.hypot(*(cur[2] - cur[5])))
+        if np.isfinite(wk) and wk > min_scale:
+            scale = wk
+        i += 1
+    return out
+
+
+def read_fast(folder, *, name=None, max_jump=1.0, reacquire=25, frames=None, keypoints="auto",
+              coordinates="auto", image_size=None) -> OpenPoseVideo | None:
+    """read_openpose_folder's fast path (module doc); None: let the reference read it."""
+    folder = Path(folder)
+    if frames is not None:  # a given listing: only files directly in the folder
+        if any(Path(p).parent != folder for _, p in frames):
+            return None
+        names = [(n, Path(p).name) for n, p in frames]
+    else:
+        names = _frame_names(str(folder))
+    if not names:
+        return None
+    parsed = _parse(str(folder), names)
+    if parsed is None:
+        return None
+    a, has, rows, n_people_arr, present, n_body, hashes = parsed
+    t = len(present)
+    first = names[0][0]
+    if n_body is not None and keypoints != "auto" and LAYOUTS[keypoints] != n_body:
+        return None
+    notes: list[str] = []
+    found = _coordinates(a, rows, t)
+    if found is None:
+        return None
+    if coordinates == "auto":
+        coordinates = found
+    else:
+        _check_coordinates(coordinates, found, folder)
+        if coordinates == "pixels" and found != "pixels":
+            notes.append("coordinates=pixels given, though every point lies within -1..1 (normalised?)")
+    space = "image_px"
+    if coordinates != "pixels":
+        scale = "0..1 (OpenPose --keypoint_scale 3)" if coordinates == "unit" else "-1..1 (--keypoint_scale 4)"
+        a = _rescale(a, coordinates, image_size)
+        if image_size is not None:
+            notes.append(f"coordinates normalised {scale}, converted to pixels of a {image_size[0]:g} x "
+                         f"{image_size[1]:g} frame")
+        else:
+            space = "image_norm"
+            notes.append(f"coordinates normalised {scale}, stored as such (image_norm: 0..1 of the frame's "
+                         "width and height; image_width and image_height turn them into pixels); the "
+                         "pixel-size filters are not applied")
+        if coordinates == "unit" and found == "unit":
+            notes[-1] += "; a -1..1 output whose points never go below 0 looks the same: then pass coordinates=signed"
+
+    body_raw = a[:, :n_body] if n_body else np.zeros((0, 25, 3))
+    if n_body is None:
+        layout, evidence = ("coco18" if keypoints == "coco18" else "body25b" if keypoints == "body25b"
+                            else "body25"), "nobody detected"
+    elif keypoints == "auto":
+        layout, evidence = detect_layout([body_raw], n_body, folder)
+    else:
+        from .openpose import LAYOUT_LABELS, LAYOUT_MIN_SHARE
+
+        layout, evidence = keypoints, f"{LAYOUT_LABELS[keypoints]}: keypoints={keypoints}"
+        neck, eyes = _layout_votes(body_raw)
+        nn, ne = int(neck.sum()), int(eyes.sum())
+        against = nn if keypoints == "body25b" else ne
+        if against > LAYOUT_MIN_SHARE * max(nn + ne, 1):
+            other = "a neck between the shoulders at point 1" if keypoints == "body25b" else \
+                "eyes beside the nose at points 1-2 (BODY_25B)"
+            notes.append(f"keypoints={keypoints} given, but {against} of {nn + ne} people show {other}")
+    notes.insert(0, f"keypoints: {evidence}" + ("; neck and mid-hip derived from the shoulders and hips"
+                                                if layout == "body25b" else ""))
+    native_raw = None
+    body_kp = body_raw
+    if layout in NATIVE_SKELETON and n_body is not None:
+        native_raw = body_raw
+        body_kp = _body25b_to_body25(body_raw)
+    n_body = n_body or LAYOUTS[layout]
+    skel = get_skeleton(BODY_SKELETONS[n_body])
+    upper = [skel.index(j) for j in UPPER_NAMES]
+    bxy, bc = _xy(body_kp)
+    bodies = np.concatenate([bxy, bc[..., None]], axis=-1) if len(body_kp) else np.zeros((0, n_body, 3), np.float32)
+    mirror = [UPPER_NAMES.index(n.replace("R", "#").replace("L", "R").replace("#", "L")) for n in UPPER_NAMES]
+    if space == "image_norm":
+        who = track_speaker_video(bodies, rows, n_people_arr, upper, max_jump=max_jump, reacquire=reacquire,
+                                  mirror=mirror, default_scale=0.1, min_scale=1e-3)
+    else:
+        who = track_speaker_video(bodies, rows, n_people_arr, upper, max_jump=max_jump, reacquire=reacquire,
+                                  mirror=mirror)
+    offsets = np.concatenate([[0], np.cumsum(n_people_arr)[:-1]])
+    sel_rows = np.array([i for i, k in enumerate(who) if k is not None], dtype=np.int64)
+    sel = np.array([offsets[i] + who[i] for i in sel_rows], dtype=np.int64)
+
+    def stack(kp: np.ndarray | None, mask: np.ndarray | None, n_joints: int):
+        if kp is None or not len(kp) or (mask is not None and not mask.any()):
+            return None, None
+        xy = np.full((t, n_joints, 2), np.nan, dtype=np.float32)
+        conf = np.zeros((t, n_joints), dtype=np.float32)
+        r, g = (sel_rows, sel) if mask is None else (sel_rows[mask[sel]], sel[mask[sel]])
+        if len(g):
+            xy[r], conf[r] = _xy(kp[g])
+        return xy, conf
+
+    body, body_conf = stack(body_kp, None, n_body)
+    if body is None:
+        body, body_conf = np.full((t, n_body, 2), np.nan, np.float32), np.zeros((t, n_body), np.float32)
+    native, native_conf = stack(native_raw, None, 25)
+    derived = None
+    if layout in NATIVE_SKELETON:
+        derived = np.zeros(body.shape[:2], dtype=bool)
+        for j in ("Neck", "MidHip"):
+            derived[:, skel.index(j)] = ~np.isnan(body[:, skel.index(j)]).any(-1)
+    nb = body_raw.shape[1] if len(body_raw) else 0
+    face, face_conf = stack(a[:, nb:nb + 70] if nb else None, has[:, 0], 70)
+    hl, hl_conf = stack(a[:, nb + 70:nb + 91] if nb else None, has[:, 1], 21)
+    hr, hr_conf = stack(a[:, nb + 91:nb + 112] if nb else None, has[:, 2], 21)
+    hands = hands_conf = None
+    if hl is not None or hr is not None:
+        nan_hand = np.full((t, 21, 2), np.nan, np.float32)
+        zero = np.zeros((t, 21), np.float32)
+        hands = np.concatenate([hl if hl is not None else nan_hand, hr if hr is not None else nan_hand], axis=1)
+        hands_conf = np.concatenate([hl_conf if hl is not None else zero, hr_conf if hr is not None else zero], 1)
+    return OpenPoseVideo(name=name or folder.name, frame_numbers=np.arange(first, first + t), skeleton=skel.name,
+                         body=body, body_conf=body_conf, n_people=n_people_arr, present=present, face=face,
+                         face_conf=face_conf, hands=hands, hands_conf=hands_conf, layout=layout,
+                         layout_evidence=evidence, derived=derived, native=native, native_conf=native_conf,
+                         coordinates=coordinates, space=space, notes=tuple(notes), file_sha256=hashes)
