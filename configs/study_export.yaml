@@ -8,6 +8,8 @@ question_text: ""                        # the wording shown ("": the paper's wo
 systems: [ground_truth, ours, random, robot]
                                          # ground_truth | ours | ours_paper | random | robot | name:<folder of
                                          #   `tgt generate` outputs, one per item: <folder>/<item id>/motion.npz>
+pairs: null                              # pairwise: the pairs compared, e.g. [[ours,robot],[ground_truth,robot]]
+                                         #   (null: every pair of systems)
 segments: 8                              # held-out segments studied (seeded choice among those with 3D and speech)
 texts: null                              # or a list of texts (spoken by the TTS; no ground_truth then)
 corpus: ${work}/heldout/corpus           # held-out corpus: its 3D is the ground truth (`tgt demo` makes this one)

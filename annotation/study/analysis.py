@@ -131,11 +131,12 @@ def analyze_pairwise(ratings: pd.DataFrame, systems: list[str], alpha: float) ->
             shown[s] += 1
         if winner:
             won[winner] += 1
-    pairs = list(combinations(range(len(systems)), 2))
+    # only the pairs the study compared count towards the correction
+    pairs = [(i, j) for i, j in combinations(range(len(systems)), 2) if (systems[i], systems[j]) in counts]
     p = np.ones(len(pairs))
     rows = []
     for n, (i, j) in enumerate(pairs):
-        ca, cb, cn = counts.get((systems[i], systems[j]), [0, 0, 0])
+        ca, cb, cn = counts[(systems[i], systems[j])]
         if ca + cb:
             p[n] = stats.binomtest(ca, ca + cb, 0.5).pvalue
         rows.append({"a": systems[i], "b": systems[j], "prefer_a": ca, "prefer_b": cb, "no_preference": cn})

@@ -59,8 +59,23 @@ def _tokens(rng: np.random.Generator, n: int, prefix: str) -> list[str]:
     return list(rng.permutation(sorted(out)))
 
 
+def resolve_pairs(systems: list[str], pairs) -> list[tuple[str, str]]:
+    """pairwise: every pair of systems (pairs=None), or the given ones ([[ours, robot], ...])."""
+    if not pairs:
+        return list(combinations(systems, 2))
+    out = []
+    for p in pairs:
+        if not isinstance(p, (list, tuple)) or len(p) != 2 or p[0] == p[1] or any(s not in systems for s in p):
+            raise TgtError(f"study export: pairs entry {p!r} must name two different systems of {systems}")
+        key = tuple(sorted(p, key=systems.index))
+        if key in out:
+            raise TgtError(f"study export: pair {list(key)} is listed twice")
+        out.append(key)
+    return out
+
+
 def build_design(design: str, question: str, qtext: str, items: list[dict], systems: list[str],
-                 checks: CheckParams, sessions: int, seed: int) -> dict:
+                 checks: CheckParams, sessions: int, seed: int, pairs=None) -> dict:
     """The key: {design, question, question_text, systems, items, stimuli, pages, sessions}.
 
     items: [{"id", "text", "duration"}]. stimuli: id -> {item, system, kind: system|mismatch|given, source_item,
@@ -71,6 +86,7 @@ def build_design(design: str, question: str, qtext: str, items: list[dict], syst
     if sessions < 1:
         raise TgtError(f"study export: sessions must be at least 1, got {sessions}")
     rng = np.random.default_rng(seed)
+    pair_list = resolve_pairs(systems, pairs) if design == "pairwise" else []
     k = len(items)
     if k < 1:
         raise TgtError("study export: no speech items to study")
@@ -97,7 +113,7 @@ def build_design(design: str, question: str, qtext: str, items: list[dict], syst
                                "pair": None, "checks": []})
     else:
         for i, it in enumerate(items):
-            for a, b in combinations(systems, 2):
+            for a, b in pair_list:
                 pages_spec.append({"item": it["id"], "kind": "pair", "stimuli": [of[(i, a)], of[(i, b)]],
                                    "pair": [a, b], "checks": []})
     # mismatched speech: another item's motion under this item's speech

@@ -134,12 +134,13 @@ def readme(key: dict, media_base_url: str) -> str:
 
 
 def export(cfg: dict, writer, specs, items, segments, corpus, design: str, question: str, qtext: str, checks,
-           sessions: int, seed: int, fps: float, camera: Camera, audio: bool, media_base_url: str) -> dict:
+           sessions: int, seed: int, fps: float, camera: Camera, audio: bool, media_base_url: str, pairs=None) -> dict:
     from .systems import produce
 
     motions = produce(cfg, specs, items, segments, corpus, fps, seed)
     item_rows = [{"id": it.id, "text": it.text, "duration": round(it.duration, 3)} for it in items]
-    key = build_design(design, question, qtext, item_rows, [s.name for s in specs], checks, sessions, seed)
+    key = build_design(design, question, qtext, item_rows, [s.name for s in specs], checks, sessions, seed,
+                       pairs=pairs)
     key["fps"] = fps
     speech = {it.id: (it.audio, it.sample_rate) for it in items}
     return write_study(writer, key, motions, speech, fps, camera, audio, media_base_url)

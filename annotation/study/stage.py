@@ -14,7 +14,7 @@ from tgt_dataset.errors import InputError, TgtError
 
 log = logging.getLogger(__name__)
 
-EXPORT_KEYS = {"design", "question", "question_text", "systems", "segments", "texts", "corpus", "audio_dir", "split",
+EXPORT_KEYS = {"design", "question", "question_text", "systems", "pairs", "segments", "texts", "corpus", "audio_dir", "split",
                "sessions", "attention", "audio", "size", "media_base_url", "libraries", "classifier",
                "word_selector", "robot_library", "encoder", "tts", "preset", "blend", "join", "smooth_sigma",
                "window", "sample", "rest_pause_s", "fps", "out"}
@@ -57,7 +57,7 @@ def _int(cfg, k, lo=None):
 def export_command(cfg: dict) -> None:
     from tgt_dataset.corpus import read_corpus
 
-    from .design import CheckParams, question_text
+    from .design import CheckParams, question_text, resolve_pairs
     from .export import export
     from .render import Camera
     from .systems import corpus_items, parse_systems, text_items
@@ -77,6 +77,11 @@ def export_command(cfg: dict) -> None:
         checks = CheckParams(**{k: (str(v) if k == "reference" else int(v)) for k, v in att.items()})
     except (TypeError, ValueError) as e:
         raise TgtError(f"study export: attention.mismatch, .given and .tolerance are whole numbers ({e})")
+    pairs = cfg.get("pairs") or None
+    if pairs is not None:
+        if design != "pairwise":
+            raise TgtError("study export: pairs= is for design=pairwise")
+        resolve_pairs([s.name for s in specs], pairs)  # refuse a bad list before any work
     size = _int(cfg, "size", 32)
     fps = float(cfg["fps"])
     seed = int(cfg["seed"])
@@ -105,7 +110,7 @@ def export_command(cfg: dict) -> None:
     with artifact_writer(out, "study_export", inputs=inputs, config=cfg, overwrite=bool(cfg["overwrite"])) as w:
         counts = export(cfg, w, specs, items, segments, corpus, design, str(cfg["question"]), qtext, checks,
                         _int(cfg, "sessions", 1), seed, fps, Camera(size=size), bool(cfg["audio"]),
-                        str(cfg["media_base_url"] or ""))
+                        str(cfg["media_base_url"] or ""), pairs=pairs)
     print(f"exported a {design} study of {counts['systems']} systems on {counts['items']} items: "
           f"{counts['stimuli']} stimulus videos, {counts['pages']} pages, {counts['sessions']} sessions -> {out} "
           f"(upload media/; keep private/ private)")

@@ -235,3 +235,15 @@ def test_velocity_relation_is_found_when_ratings_follow_it(parallel_study, tmp_p
     run(["study", "analyze", f"study={s}", f"imported={tmp_path / 'imp'}", f"out={tmp_path / 'an'}"])
     vel = json.loads((tmp_path / "an" / "results.json").read_text())["velocity"]
     assert vel["spearman_rho"] > 0.6 and vel["spearman_p"] < 0.01
+
+
+def test_pairwise_pairs_option():
+    items = [{"id": f"i{k}", "text": "t", "duration": 2.0} for k in range(3)]
+    key = build_design("pairwise", "human_likeness", "q", items, ["gt", "ours", "robot"], CheckParams(),
+                       sessions=2, seed=0, pairs=[["robot", "ours"], ["gt", "robot"]])
+    got = {tuple(p["pair"]) for p in key["pages"].values() if p["kind"] == "pair"}
+    assert got == {("ours", "robot"), ("gt", "robot")}
+    from tgt_dataset.errors import TgtError
+    with pytest.raises(TgtError, match="two different systems"):
+        build_design("pairwise", "human_likeness", "q", items, ["gt", "ours"], CheckParams(), 1, 0,
+                     pairs=[["gt", "gt"]])
