@@ -21,7 +21,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 TGT = str(Path(sys.executable).with_name("tgt"))
 MEASURES = (("acceleration", "accel m/s²", "{:.2f}"), ("jerk", "jerk m/s³", "{:.1f}"),
-            ("speed_hellinger", "speed Hellinger", "{:.3f}"), ("fgd", "FGD", "{:.0f}"))
+            ("speed_hellinger", "speed Hellinger", "{:.3f}"), ("fgd", "FGD", "{:.0f}"),
+            ("fgd_arms", "FGD arms on one body", "{:.0f}"))
 
 
 def run(args: list[str]) -> None:
@@ -38,8 +39,8 @@ def table(metrics: dict, title: str) -> str:
                 "| system | " + " | ".join(m[1] for m in MEASURES) + " | accel / truth | jerk / truth |",
                 "|---" * (len(MEASURES) + 3) + "|"]
         for system, r in res.items():
-            cells = [fmt.format(r[k]) + (f" ± {fmt.format(sd[system][k])}" if sd.get(system, {}).get(k) else "")
-                     for k, _, fmt in MEASURES]
+            cells = [(fmt.format(r[k]) + (f" ± {fmt.format(sd[system][k])}" if sd.get(system, {}).get(k) else ""))
+                     if k in r else "–" for k, _, fmt in MEASURES]
             cells += [f"{r['acceleration'] / gt['acceleration']:.2f}×", f"{r['jerk'] / gt['jerk']:.2f}×"]
             out.append(f"| {system} | " + " | ".join(cells) + " |")
         out.append("")

@@ -83,8 +83,26 @@ def segment_speech(audio_dir, seg):
     return audio[:, 0], sr, words
 
 
+ARM_CHAINS = (("l_shoulder", ("l_elbow", "l_wrist")), ("r_shoulder", ("r_elbow", "r_wrist")))
+
+
+def on_body(motion: np.ndarray, body: np.ndarray) -> np.ndarray:
+    """The motion's arms (elbows and wrists relative to their shoulder) on one fixed body pose (13, 3): what is
+    left is the gesture, without the torso posture of whoever or whatever produced it."""
+    from tgt_dataset.skeletons import CANONICAL
+
+    m = np.asarray(motion, np.float64)
+    out = np.repeat(np.asarray(body, np.float64)[None], len(m), axis=0)
+    for sh, joints in ARM_CHAINS:
+        s = CANONICAL.index(sh)
+        for j in joints:
+            k = CANONICAL.index(j)
+            out[:, k] = body[s] + (m[:, k] - m[:, s])
+    return out
+
+
 def system_metrics(motions: list[np.ndarray], gt: list[np.ndarray], fps: float, onsets: list[np.ndarray] | None,
-                   fgd: FGDModel | None, aligned: bool) -> dict:
+                   fgd: FGDModel | None, aligned: bool, body: np.ndarray | None = None) -> dict:
     gt_hist = M.speed_histogram(np.concatenate(gt), fps)
     out = {
         "acceleration": float(np.mean([M.average_acceleration(m, fps) for m in motions])),
@@ -99,6 +117,8 @@ def system_metrics(motions: list[np.ndarray], gt: list[np.ndarray], fps: float, 
         out["cca"] = float(np.nanmean([M.canonical_correlation(m, g) for m, g in zip(motions, gt)]))
     if fgd is not None:
         out["fgd"] = fgd.fgd(gt, motions)
+        if body is not None:  # every system's arms on the held-out truth's median body (gt untouched)
+            out["fgd_arms"] = fgd.fgd(gt, [on_body(m, body) for m in motions])
     return out
 
 
@@ -211,15 +231,17 @@ def eval_motion_command(cfg: dict) -> None:
             log.warning("condition %s: no clip had speech (audio_dir=%s); skipped", condition, cfg["audio_dir"])
             continue
         aligned = condition == "speech"
-        res = {"ground_truth": system_metrics(used_gt, used_gt, fps, gt_onsets if aligned else None, fgd, False)}
+        body = np.nanmedian(np.concatenate(used_gt), axis=0)
+        res = {"ground_truth": system_metrics(used_gt, used_gt, fps, gt_onsets if aligned else None, fgd, False,
+                                              body)}
         sd = {"ground_truth": {k: 0.0 for k in res["ground_truth"]}}
         if aligned:
             res["ground_truth"]["cca"] = 1.0
         if floor:
-            res["noise_floor"] = system_metrics(floor, used_gt, fps, None, fgd, False)
+            res["noise_floor"] = system_metrics(floor, used_gt, fps, None, fgd, False, body)
             sd["noise_floor"] = {k: 0.0 for k in res["noise_floor"]}
         for s in systems:
-            runs = [system_metrics(per_seed[s][seed], used_gt, fps, onsets, fgd, aligned) for seed in seeds]
+            runs = [system_metrics(per_seed[s][seed], used_gt, fps, onsets, fgd, aligned, body) for seed in seeds]
             res[s] = {k: float(np.mean([r[k] for r in runs])) for k in runs[0]}
             sd[s] = {k: float(np.std([r[k] for r in runs])) for k in runs[0]}
         results[condition], spread[condition] = res, sd
@@ -248,7 +270,8 @@ def eval_motion_command(cfg: dict) -> None:
 
 
 COLUMNS = [("acceleration", "accel m/s²", "{:.2f}"), ("jerk", "jerk m/s³", "{:.1f}"),
-           ("speed_hellinger", "speed Hellinger ↓", "{:.3f}"), ("fgd", "FGD ↓", "{:.1f}")]
+           ("speed_hellinger", "speed Hellinger ↓", "{:.3f}"), ("fgd", "FGD ↓", "{:.1f}"),
+           ("fgd_arms", "FGD arms on one body ↓", "{:.1f}")]
 # Reported, but they do not separate systems on this data (docs/evaluation.md): diagnostics only
 DIAGNOSTICS = [("cca", "CCA (diag.)", "{:.3f}"), ("beat_align", "BeatAlign (diag.)", "{:.3f}"),
                ("diversity", "diversity m", "{:.3f}"), ("arm_angular_velocity", "arm ang. vel. rad/s", "{:.2f}")]

@@ -83,3 +83,17 @@ def test_fgd_autoencoder_separates_distributions(tmp_path):
     noisy = [m + rng.normal(0, 0.2, m.shape) for m in smooth[8:]]
     assert model.fgd(smooth[:8], smooth[8:]) < model.fgd(smooth[:8], noisy)
     assert windows(still(10), 32, 8).shape == (0, 32, 39)
+
+
+def test_on_body_keeps_the_arms_and_drops_the_torso():
+    from library_build.evaluation.stage import on_body
+    from tgt_dataset.skeletons import CANONICAL
+
+    rng = np.random.default_rng(0)
+    m = rng.normal(size=(6, 13, 3))
+    body = rng.normal(size=(13, 3))
+    out = on_body(m, body)
+    sh, el, wr = (CANONICAL.index(n) for n in ("r_shoulder", "r_elbow", "r_wrist"))
+    np.testing.assert_allclose(out[:, CANONICAL.index("neck")], np.broadcast_to(body[CANONICAL.index("neck")], (6, 3)))
+    np.testing.assert_allclose(out[:, wr] - out[:, sh], m[:, wr] - m[:, sh])
+    np.testing.assert_allclose(out[:, el] - out[:, sh], m[:, el] - m[:, sh])
