@@ -149,7 +149,7 @@ def main() -> None:
     ap.add_argument("--synth", type=Path)
     ap.add_argument("--talks", type=int, default=8)
     ap.add_argument("--hidden", type=int, default=1024)
-    ap.add_argument("--channels", type=int, default=256)
+    ap.add_argument("--channels", type=int, default=128)
     ap.add_argument("--receptive-field", type=int, default=27)
     ap.add_argument("--max-epochs", type=int, default=40)
     ap.add_argument("--threads", type=int, default=0)

@@ -21,7 +21,7 @@ smooth_2d: none                # filter of the 2D before lifting: none | whittak
 smooth_2d_lambda: 10.0         # Whittaker smoothness of the 2D (larger = smoother; docs/lifting.md)
 smooth_3d: whittaker           # filter of the lifted 3D: none | whittaker | one_euro | savgol (measured:
                                # docs/decisions/temporal-lifter.md)
-smooth_3d_lambda: 5.0          # Whittaker smoothness of the 3D
+smooth_3d_lambda: 7.0          # Whittaker smoothness of the 3D
 one_euro_min_cutoff: 1.0       # One-Euro: cutoff at rest, Hz ...
 one_euro_beta: 0.5             # ... raised by this per (shoulder length, or metre) per second of speed
 truth: null                    # optional corpus with the true 3D of the same segments (e.g. ${work}/synth/corpus):

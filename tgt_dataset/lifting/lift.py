@@ -32,7 +32,7 @@ class LiftParams:
     smooth_2d: str = "none"  # filter of the 2D before lifting: none | whittaker | one_euro | savgol
     smooth_2d_lambda: float = 10.0  # Whittaker smoothness of the 2D (frames; larger = smoother)
     smooth_3d: str = "whittaker"  # filter of the lifted 3D: none | whittaker | one_euro | savgol
-    smooth_3d_lambda: float = 5.0  # Whittaker smoothness of the 3D
+    smooth_3d_lambda: float = 7.0  # Whittaker smoothness of the 3D
     one_euro_min_cutoff: float = 1.0  # One-Euro: cutoff at rest, Hz ...
     one_euro_beta: float = 0.5  # ... raised by this per (shoulder length or metre) per second of speed
     batch_size: int = 4096
