@@ -145,7 +145,8 @@ JS = r"""
           a[String(s.id)] = parseInt(inp.value, 10); inp.className = "touched"; val.textContent = inp.value; message("");
           nav();
         };
-        inp.addEventListener("input", onMove); inp.addEventListener("change", onMove);
+        // a click on the thumb where it stands (a rating of 50) changes no value, so click counts too
+        inp.addEventListener("input", onMove); inp.addEventListener("change", onMove); inp.addEventListener("click", onMove);
         var scale = el("div", "scale");
         ["Bad", "Poor", "Fair", "Good", "Excellent"].forEach(function (t) { scale.appendChild(el("span", "", t)); });
         r.appendChild(inp); r.appendChild(scale); r.appendChild(val); card.appendChild(r);

@@ -133,6 +133,8 @@ def test_parallel_submit_refused_until_every_page_is_rated(browser):
     key, sess = studies["parallel"]
     server.posts.clear()
     _open(driver, server, "parallel")
+    driver.find_element("id", "slider-1").click()  # the thumb clicked where it stands: rated 50
+    assert driver.find_element("id", "value-1").text == "50"
     _set_slider(driver, 0, 30)
     driver.execute_script(f"window.tgtStudy.go({len(sess['pages']) - 1})")
     driver.find_element("id", "submit-btn").click()
