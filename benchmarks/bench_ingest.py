@@ -1,12 +1,15 @@
 """OpenPose JSON ingest throughput (frames per second), serial and over the process pool.
 
-    python benchmarks/bench_ingest.py [--videos 4] [--frames 1500] [--people 2] [--workers 1 2]
+    python benchmarks/bench_ingest.py [--videos 4] [--frames 1500] [--people 2] [--workers 1 2] [--ray]
 
 Writes OpenPose 1.3 JSON like TED's (BODY_25 + 70 face + 2 x 21 hand points per person, three decimals,
 about 8 KB per person-frame; Yoon's 106 h of raw TED poses are 80 GB for ~9.5 M frames, ~8.5 KB a frame)
 into a temporary folder, then times `tgt ingest source=openpose` end to end (listing, parsing, speaker
 tracking, QC filters, pose shards, tables, provenance hashes) and, separately, the JSON parsing alone.
-Prints a table and what the TED release (9.5 M frames) would take at each measured rate.
+Prints a table and what the TED release (9.5 M frames) would take at each measured rate; the last line reads
+`openpose ingest: <n> frames/s end to end (<k> workers)` for the largest pool measured. `--ray` adds a run
+with executor=ray on a local Ray instance (its start, a few seconds, is part of the wall time). Run it with
+another checkout's package first on PYTHONPATH to measure a before/after pair with the same data.
 """
 
 from __future__ import annotations
@@ -60,11 +63,15 @@ def main() -> None:
     ap.add_argument("--people", type=int, default=2, help="people per frame (speaker + others)")
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--repeat", type=int, default=3, help="runs of each; the fastest is reported (shared machines)")
+    ap.add_argument("--ray", action="store_true", help="also time executor=ray (a local Ray instance)")
     args = ap.parse_args()
 
+    import tgt_dataset
     from tgt_dataset.ingest.common import IngestParams
-    from tgt_dataset.ingest.openpose import list_frame_files, read_frame_file
+    from tgt_dataset.ingest.openpose import list_frame_files, read_frame_file, read_openpose_folder
     from tgt_dataset.ingest.stage import ingest
+
+    print(f"tgt_dataset from {Path(tgt_dataset.__file__).parent}")
 
     tmp = Path(tempfile.mkdtemp(prefix="bench-ingest-"))
     try:
@@ -88,13 +95,21 @@ def main() -> None:
                 best = run if best is None or run[0] < best[0] else best
             return best
 
-        rows.append(("JSON parse only, 1 process", 1, *timed(parse_all)))
-        for w in args.workers:
-            def run(w=w):
-                out = tmp / f"corpus{w}"
-                s = ingest("openpose", root, out, IngestParams("openpose"), workers=w, overwrite=True)
+        def read_all():
+            for v in sorted(root.iterdir()):
+                read_openpose_folder(v)
+
+        rows.append(("stdlib JSON parse, 1 process", 1, *timed(parse_all)))
+        rows.append(("read_openpose_folder, 1 proc", 1, *timed(read_all)))
+        runs = [(w, "local") for w in args.workers] + ([(max(args.workers), "ray")] if args.ray else [])
+        for w, executor in runs:
+            def run(w=w, executor=executor):
+                out = tmp / f"corpus{w}{executor}"
+                kw = {"executor": executor} if executor != "local" else {}
+                s = ingest("openpose", root, out, IngestParams("openpose"), workers=w, overwrite=True, **kw)
                 assert s.frames == n, s
-            rows.append((f"tgt ingest, workers={w}", w, *timed(run)))
+            name = f"tgt ingest, workers={w}" + (", ray" if executor == "ray" else "")
+            rows.append((name, w, *timed(run)))
         load = os.getloadavg()[0]
         print(f"OpenPose JSON ingest: {args.videos} videos x {args.frames} frames, {args.people} people/frame "
               f"(body+face+hands), {nbytes / n / 1024:.1f} KB/frame, {os.cpu_count()} CPUs, load {load:.1f}")
@@ -108,7 +123,9 @@ def main() -> None:
                   f"{per_cpu:12.0f} | {free:17.1f} h |")
         print(f"fastest of {args.repeat} runs. TED, wall: 9.5 M frames at the measured wall-clock rate (this machine, "
               "this load). TED at CPU cost: the measured CPU seconds per frame spread over min(workers, 2) cores "
-              "with nothing else running.")
+              "with nothing else running. Ray's CPU s count only this process (its workers are not children).")
+        best = max((r for r in rows if r[0].startswith("tgt ingest") and "ray" not in r[0]), key=lambda r: r[1])
+        print(f"openpose ingest: {n / best[2]:.0f} frames/s end to end ({best[1]} workers)")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
 

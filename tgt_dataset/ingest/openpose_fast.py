@@ -255,31 +255,42 @@ def track_speaker_video(bodies: np.ndarray, rows: np.ndarray, n_people: np.ndarr
         complete = ~np.isnan(ups[..., :2]).any(axis=(-1, -2)) & np.isfinite(w) & (w > min_scale)
     frame_with_people = np.flatnonzero(n_people > 0)
     horizon = int(reacquire) + 1  # frames after a choice that are matched by distance
-    nxt_t = np.full((t, pmax), -2, dtype=np.int64)  # -2: not computed (incomplete), -1: none within the horizon
+    if not 0 < horizon <= 256:
+        complete[:] = False  # no jumps: every frame as the reference does it
+    # -2: incomplete (the walk steps frame by frame), -1: no match within the frames computed (`reach`)
+    nxt_t = np.full((t, pmax), -2, dtype=np.int64)
     nxt_k = np.full((t, pmax), -1, dtype=np.int64)
+    reach = np.zeros((t, pmax), dtype=np.int64)
+
+    def window(s_: np.ndarray, j_: np.ndarray, offs: np.ndarray) -> None:
+        """The next choice after complete people (s_, j_), over frames s_ + offs (distance matching)."""
+        tt = s_[:, None] + offs[None]
+        inside = tt < t
+        ttc = np.minimum(tt, t - 1)
+        last = ups[s_, j_, :, :2]  # (C, U, 2)
+        with np.errstate(invalid="ignore"):
+            d = np.sqrt(((lab[ttc] - last[:, None, None, None]) ** 2).sum(axis=-1))  # (C, O, 2, P, U)
+        seen = ~np.isnan(d)
+        n = seen.sum(axis=-1)
+        mean = np.where(n > 0, np.where(seen, d, 0.0).sum(axis=-1) / np.maximum(n, 1), np.inf)
+        dist = mean.min(axis=2)  # (C, O, P)
+        k = np.argmin(dist, axis=2)
+        dk = np.take_along_axis(dist, k[..., None], axis=2)[..., 0]
+        acc = inside & (n_people[ttc] > 0) & (dk <= max_jump * w[s_, j_][:, None])
+        hit = acc.any(axis=1)
+        first = np.argmax(acc, axis=1)
+        nxt_t[s_, j_] = np.where(hit, s_ + offs[first], -1)
+        nxt_k[s_, j_] = np.where(hit, k[np.arange(len(s_)), first], -1)
+        reach[s_, j_] = offs[-1]
+
     if 0 < horizon <= 256:
+        # every complete person's next frame at once (mostly where the next choice is); the rest of the
+        # horizon only for the people the walk reaches
         cs, cj = np.nonzero(complete)
-        step = max(1, 65536 // (horizon * pmax * u))
-        offs = np.arange(1, horizon + 1)
+        near_offs = np.arange(1, min(horizon, 2) + 1)
+        step = max(1, 65536 // (len(near_offs) * pmax * u))
         for lo in range(0, len(cs), step):
-            s_, j_ = cs[lo:lo + step], cj[lo:lo + step]
-            tt = s_[:, None] + offs[None]
-            inside = tt < t
-            ttc = np.minimum(tt, t - 1)
-            last = ups[s_, j_, :, :2]  # (C, U, 2)
-            with np.errstate(invalid="ignore"):
-                d = np.sqrt(((lab[ttc] - last[:, None, None, None]) ** 2).sum(axis=-1))  # (C, O, 2, P, U)
-            seen = ~np.isnan(d)
-            n = seen.sum(axis=-1)
-            mean = np.where(n > 0, np.where(seen, d, 0.0).sum(axis=-1) / np.maximum(n, 1), np.inf)
-            dist = mean.min(axis=2)  # (C, O, P)
-            k = np.argmin(dist, axis=2)
-            dk = np.take_along_axis(dist, k[..., None], axis=2)[..., 0]
-            acc = inside & (n_people[ttc] > 0) & (dk <= max_jump * w[s_, j_][:, None])
-            hit = acc.any(axis=1)
-            first = np.argmax(acc, axis=1)
-            nxt_t[s_, j_] = np.where(hit, s_ + first + 1, -1)
-            nxt_k[s_, j_] = np.where(hit, k[np.arange(len(s_)), first], -1)
+            window(cs[lo:lo + step], cj[lo:lo + step], near_offs)
 
     def argmax_conf(i: int) -> int:  # the reference's expression, on the frame's own people
         return int(np.argmax(ups[i, :n_people[i], :, 2].mean(axis=1)))
@@ -297,6 +308,9 @@ def track_speaker_video(bodies: np.ndarray, rows: np.ndarray, n_people: np.ndarr
                 nxt_t[i - 1, out[i - 1]] != -2:
             s_, j_ = i - 1, out[i - 1]  # just chose a complete person: jump to the next choice
             nt = int(nxt_t[s_, j_])
+            if nt == -1 and reach[s_, j_] < horizon:
+                window(np.array([s_]), np.array([j_]), np.arange(reach[s_, j_] + 1, horizon + 1))
+                nt = int(nxt_t[s_, j_])
             if nt >= 0:
                 k = int(nxt_k[s_, j_])
             else:
