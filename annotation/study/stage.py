@@ -77,6 +77,9 @@ def export_command(cfg: dict) -> None:
         checks = CheckParams(**{k: (str(v) if k == "reference" else int(v)) for k, v in att.items()})
     except (TypeError, ValueError) as e:
         raise TgtError(f"study export: attention.mismatch, .given and .tolerance are whole numbers ({e})")
+    if not cfg["audio"] and checks.mismatch:
+        log.warning("audio=false: the mismatched-speech check has no speech to mismatch; attention.mismatch=0 "
+                    "turns it off")
     pairs = cfg.get("pairs") or None
     if pairs is not None:
         if design != "pairwise":
