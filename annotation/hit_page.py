@@ -125,6 +125,24 @@ __INSTRUCTIONS__
 <pre id="local-output" hidden></pre>
 """
 
+# Shared with the rating study's page (annotation/study/page.py): the answer, as JSON in the hidden field `fieldId`,
+# is posted to MTurk's externalSubmit when the page was opened with turkSubmitTo, refused in preview, and shown on
+# the page in local use (no turkSubmitTo). Needs the page's $, param and message and #assignmentId, #hit-form,
+# #local-output.
+SUBMIT_JS = r"""
+  function submitAnswer(ev, fieldId, ans) {
+    var aid = param("assignmentId"), to = param("turkSubmitTo");
+    $("assignmentId").value = aid;
+    $(fieldId).value = JSON.stringify(ans);
+    if (aid === "ASSIGNMENT_ID_NOT_AVAILABLE") { ev.preventDefault(); message("Accept the HIT before submitting."); return; }
+    if (to && /^https?:\/\//i.test(to)) { $("hit-form").action = to.replace(/\/+$/, "") + "/mturk/externalSubmit"; return; }
+    ev.preventDefault();  // local use: show the answer instead of posting it
+    window.tgtAnswer = ans;
+    var out = $("local-output"); out.hidden = false; out.textContent = $(fieldId).value;
+    message("");
+  }
+"""
+
 JS = r"""
 (function () {
   "use strict";
@@ -422,17 +440,9 @@ JS = r"""
   function onSubmit(ev) {
     var errs = problems();
     if (errs.length) { ev.preventDefault(); message(errs.join("\n")); return; }
-    var aid = param("assignmentId"), to = param("turkSubmitTo");
-    $("assignmentId").value = aid;
-    $("annotation").value = JSON.stringify(answer());
-    if (aid === "ASSIGNMENT_ID_NOT_AVAILABLE") { ev.preventDefault(); message("Accept the HIT before submitting."); return; }
-    if (to && /^https?:\/\//i.test(to)) { $("hit-form").action = to.replace(/\/+$/, "") + "/mturk/externalSubmit"; return; }
-    ev.preventDefault();  // local use: show the answer instead of posting it
-    window.tgtAnswer = answer();
-    var out = $("local-output"); out.hidden = false; out.textContent = $("annotation").value;
-    message("");
+    submitAnswer(ev, "annotation", answer());
   }
-
+__SUBMIT_JS__
   function init() {
     if (!load()) { $("submit-btn").disabled = true; return; }
     if (param("assignmentId") === "ASSIGNMENT_ID_NOT_AVAILABLE") {
@@ -452,7 +462,7 @@ JS = r"""
   }
   if (document.readyState === "loading") document.addEventListener("DOMContentLoaded", init); else init();
 })();
-"""
+""".replace("__SUBMIT_JS__", SUBMIT_JS)
 
 
 def _carriers(values: dict[str, str]) -> str:

@@ -16,6 +16,8 @@ from __future__ import annotations
 import html
 import json
 
+from annotation.hit_page import SUBMIT_JS
+
 FIELDS = ("session_id", "pages")
 ANSWER_FIELD = "ratings"
 
@@ -199,17 +201,9 @@ JS = r"""
       message("Pages not finished: " + bad.join(", ") + ". " + missing(0));
       state.page = bad[0] - 1; render(); return;
     }
-    var aid = param("assignmentId"), to = param("turkSubmitTo");
-    $("assignmentId").value = aid;
-    $("ratings").value = JSON.stringify(answer());
-    if (aid === "ASSIGNMENT_ID_NOT_AVAILABLE") { ev.preventDefault(); message("Accept the HIT before submitting."); return; }
-    if (to && /^https?:\/\//i.test(to)) { $("hit-form").action = to.replace(/\/+$/, "") + "/mturk/externalSubmit"; return; }
-    ev.preventDefault();  // local use: show the answer instead of posting it
-    window.tgtAnswer = answer();
-    var out = $("local-output"); out.hidden = false; out.textContent = $("ratings").value;
-    message("");
+    submitAnswer(ev, "ratings", answer());
   }
-  function init() {
+__SUBMIT_JS__  function init() {
     if (!load()) { $("submit-btn").disabled = true; $("next-btn").disabled = true; return; }
     if (param("assignmentId") === "ASSIGNMENT_ID_NOT_AVAILABLE") {
       var b = $("banner"); b.hidden = false; b.textContent = "Preview: accept the HIT to start rating.";
@@ -238,7 +232,9 @@ def render_page(design: str, question: str, values: dict[str, str] | None = None
                          for n in FIELDS)
     body = (BODY.replace("__INSTRUCTIONS__", INSTRUCTIONS[design])
             .replace("__TITLE__", html.escape(title)).replace("__QUESTION__", html.escape(question)))
-    js = JS.replace("__DESIGN__", design)  # one of DESIGNS (checked by the caller), never free text
+    if design not in ("parallel", "pairwise"):
+        raise ValueError(f"design must be parallel or pairwise, got {design!r}")
+    js = JS.replace("__DESIGN__", design).replace("__SUBMIT_JS__", SUBMIT_JS)
     return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
             "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
             f"<title>{html.escape(title)}</title>\n<style>{CSS}</style>\n</head>\n<body>\n"
