@@ -148,6 +148,7 @@ class BeatLibrary:
             self._order = order
         else:
             self._order = None
+        self._entry_ids = self.entries["id"].astype(str).tolist()
         self.available = np.unique(self.counts)
 
     @classmethod
@@ -189,7 +190,7 @@ class BeatLibrary:
             out = warp_to_keyframes(motion, src, dst, n_out=n_frames)
         else:
             out = resample_length(motion, n_frames)
-        return Retrieval(library="beat", entry_id=str(self.entries["id"].iloc[i]), entry=int(i), motion=out,
+        return Retrieval(library="beat", entry_id=self._entry_ids[int(i)], entry=int(i), motion=out,
                          fps=self.fps, keyframes=dst, source_frames=int(motion.shape[0]),
                          detail={"source_keyframes": src, "n_keyframes": int(self.counts[i]),
                                  "audio_keyframes": akf, "exact_count": bool(self.counts[i] == akf.size)})

@@ -546,7 +546,12 @@ class Generator:
             prev_l = laban(prev, -1) if prev is not None else laban(self.rest[None], 0)
             next_l = laban(nxt, 0) if nxt is not None else laban(self.rest[None], 0)
             r = self.libraries.no_gesture.query(prev_l, next_l, n)
-            parts[i] = np.repeat(np.nanmedian(r.motion, axis=0)[None], n, axis=0) if hold else r.motion
+            if hold:
+                m = np.asarray(r.motion)
+                pose = np.median(m, axis=0) if not np.isnan(m).any() else np.nanmedian(m, axis=0)
+                parts[i] = np.repeat(pose[None], n, axis=0)
+            else:
+                parts[i] = r.motion
             entry.update(library="no_gesture", entry_id=r.entry_id, cost=float(r.detail.get("cost", np.nan)),
                          prev_laban=prev_l.tolist(), next_laban=next_l.tolist())
 

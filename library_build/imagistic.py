@@ -215,6 +215,11 @@ class ImagisticLibrary:
         self.word_entry = self.words["entry"].to_numpy(dtype=np.int64)
         self.sample = sample
         self.margin = float(margin)
+        # plain lists for the per-query lookups (pandas indexing costs ~1 ms a call)
+        self._entry_ids = self.entries["id"].astype(str).tolist()
+        self._word_text = self.words["word"].astype(str).tolist() if len(self.words) else []
+        self._word_entry_ids = (self.words["entry_id"].astype(str).tolist() if "entry_id" in self.words
+                                else [""] * len(self.words))
 
     @classmethod
     def load(cls, path, fps: float = 25.0, encoder: str | None = None, embed: Embedder | None = None,
@@ -258,7 +263,7 @@ class ImagisticLibrary:
         motion = self.store[i]
         out = motion.copy() if n_frames is None or int(n_frames) == motion.shape[0] else \
             resample_length(motion, int(n_frames))
-        return Retrieval(library="imagistic", entry_id=str(self.entries["id"].iloc[i]), entry=i, motion=out,
+        return Retrieval(library="imagistic", entry_id=self._entry_ids[i], entry=i, motion=out,
                          fps=self.fps, keyframes=np.array(sorted({0, out.shape[0] - 1}), dtype=np.int64),
                          source_frames=int(motion.shape[0]), detail=detail)
 
@@ -286,8 +291,8 @@ class ImagisticLibrary:
         sim = (q @ self.embeddings.T)[0]
         r = int(np.argmax(sim))
         cluster = int(self.word_cluster[r])
-        detail = {"word": str(self.words["word"].iloc[r]), "word_row": r, "similarity": float(sim[r]),
-                  "word_entry_id": str(self.words["entry_id"].iloc[r]) if "entry_id" in self.words else "",
+        detail = {"word": self._word_text[r], "word_row": r, "similarity": float(sim[r]),
+                  "word_entry_id": self._word_entry_ids[r],
                   "sample": sample}
         if sample == "cluster":
             return self.sample_cluster(cluster, rng, n_frames, detail)

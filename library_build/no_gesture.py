@@ -116,6 +116,7 @@ class NoGestureLibrary:
         self.laban_first = np.asarray(laban_first, dtype=np.int64)
         self.laban_last = np.asarray(laban_last, dtype=np.int64)
         self.lengths = self.entries["n_frames"].to_numpy(dtype=np.int64)
+        self._entry_ids = self.entries["id"].astype(str).tolist()
         self._first = ScoreBank(list(self.laban_first[:, None, :]))  # one-keyframe scores, for distances
         self._last = ScoreBank(list(self.laban_last[:, None, :]))
 
@@ -159,7 +160,7 @@ class NoGestureLibrary:
         if n_out < 1:
             raise TgtError(f"no-gesture query: n_frames must be positive, got {n_out}")
         out = resample_length(motion, n_out) if n_out != motion.shape[0] else motion.copy()
-        return Retrieval(library="no_gesture", entry_id=str(self.entries["id"].iloc[i]), entry=i, motion=out,
+        return Retrieval(library="no_gesture", entry_id=self._entry_ids[i], entry=i, motion=out,
                          fps=self.fps, keyframes=np.array(sorted({0, n_out - 1}), dtype=np.int64),
                          source_frames=int(motion.shape[0]),
                          detail={"cost": cost, "laban_first": self.laban_first[i].copy(),
