@@ -119,12 +119,12 @@ def test_simulate_import_analyze(parallel_study, capsys):
 
 def test_pairwise_study(study_inputs, tmp_path, capsys):
     out = tmp_path / "pw"
-    run(export_args(study_inputs, out, design="pairwise", extra=["question=appropriateness"]))
+    run(export_args(study_inputs, out, design="pairwise", extra=["question=appropriateness"], segments=2))
     key = json.loads((out / "private" / "key.json").read_text())
     kinds = [p["kind"] for p in key["pages"].values()]
-    assert kinds.count("pair") == 4 * 3 and kinds.count("check") == 2
+    assert kinds.count("pair") == 2 * 3 and kinds.count("check") == 2
     assert all(len(p["stimuli"]) == 2 for p in key["pages"].values())
-    run(["study", "simulate", f"study={out}", "truth={ground_truth: 80, lively: 50, calm: 20}", "raters=24"])
+    run(["study", "simulate", f"study={out}", "truth={ground_truth: 80, lively: 50, calm: 20}", "raters=30"])
     run(["study", "import", f"study={out}"])
     capsys.readouterr()
     run(["study", "analyze", f"study={out}"])
