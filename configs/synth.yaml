@@ -16,6 +16,8 @@ voice: en-us                # TTS voice; rate and pitch are the speaker's
 video: false                # also write video/<video>.mp4 stick-figure videos (opencv, slow)
 video_scale: 0.5            # stick-figure video size relative to 1280x720
 progress: true              # progress bar over talks (tqdm, only on a terminal)
+executor: local             # local: process pool of `workers` | ray: Ray tasks (docs/executor.md); same bytes either way
+ray_address: null           # executor=ray: join this running cluster; null starts a local Ray of `workers` CPUs
 
 motion:
   p_concept: 0.7                    # probability a sentence mentions an imagistic concept

@@ -31,6 +31,7 @@ import logging
 import multiprocessing
 import os
 import signal
+import sys
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
@@ -159,8 +160,11 @@ def _import_ray():
     return ray
 
 
-def _call(fn, item):
-    """The Ray task: one item in a Ray worker process."""
+def _call(fn, item, cwd: str):
+    """The Ray task: one item in a Ray worker process, in the driver's working directory (relative paths in
+    items mean the same as on the local pool; on a cluster the shared storage is mounted at the same path)."""
+    if cwd and os.getcwd() != cwd and os.path.isdir(cwd):
+        os.chdir(cwd)
     return fn(item)
 
 
@@ -175,8 +179,11 @@ def _start_ray(ray, workers: int, ray_address: str | None) -> bool:
         if ray_address:
             ray.init(address=ray_address, include_dashboard=False, log_to_driver=True, logging_level=logging.WARNING)
         else:
+            # the workers import what this process imports (a test module, a checkout not installed)
+            path = os.pathsep.join(p for p in [os.getcwd(), *sys.path] if p and os.path.isdir(p))
             ray.init(num_cpus=max(1, int(workers)), num_gpus=0, include_dashboard=False,
-                     object_store_memory=RAY_OBJECT_STORE_BYTES, logging_level=logging.WARNING)
+                     object_store_memory=RAY_OBJECT_STORE_BYTES, logging_level=logging.WARNING,
+                     runtime_env={"env_vars": {"PYTHONPATH": path}})
     except (ConnectionError, RuntimeError, ValueError, TimeoutError) as e:
         where = f"the Ray cluster at {ray_address}" if ray_address else "a local Ray instance"
         first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
@@ -207,10 +214,11 @@ def _iter_ray(fn, items: list, workers: int, ray_address: str | None, progress: 
         window = 2 * _cluster_cpus(ray)  # tasks in flight: the cluster stays busy, the driver's memory bounded
         log.debug("mapping %d items over Ray (%d CPUs, %d in flight)", len(items), window // 2, window)
         todo = iter(enumerate(items))
+        cwd = os.getcwd()
 
         def submit():
             for i, item in todo:
-                pending.append((i, item, task.remote(fn_ref, item)))
+                pending.append((i, item, task.remote(fn_ref, item, cwd)))
                 if len(pending) >= window:
                     return
 
@@ -223,7 +231,8 @@ def _iter_ray(fn, items: list, workers: int, ray_address: str | None, progress: 
                 cause = getattr(e, "cause", None)
                 if isinstance(cause, BaseException) and not isinstance(cause, RayError):
                     raise cause from None
-                raise TgtError(f"{desc_item(item)}: {str(e).strip().splitlines()[0]}") from None
+                lines = [ln for ln in str(e).strip().splitlines() if ln.strip()]
+                raise TgtError(f"{desc_item(item)}: {lines[-1][:300] if lines else type(e).__name__}") from None
             except TaskCancelledError:
                 raise
             except RayError as e:  # the worker (or its node) died more often than it was retried

@@ -26,7 +26,7 @@ from .talk import generate_talk
 from .writers import TalkSummary, write_pickles, write_talk
 
 STAGE = "synth"
-_RUN_KEYS = ("out", "overwrite", "workers", "work", "device", "log_level", "progress")
+_RUN_KEYS = ("out", "overwrite", "workers", "work", "device", "log_level", "progress", "executor", "ray_address")
 
 
 def _one_talk(args) -> TalkSummary:
@@ -63,7 +63,8 @@ def _table(rows: list[dict], split_of_video: dict[str, str]) -> pd.DataFrame:
 
 
 def make_synth_corpus(out, talks: int = 3, seed: int = 0, *, overwrite: bool = False, workers: int = 1,
-                      progress: bool = True, talks_per_worker: int = 4, **options) -> dict:
+                      progress: bool = True, talks_per_worker: int = 4, executor: str = "local",
+                      ray_address: str | None = None, **options) -> dict:
     """Write the synthetic corpus to `out`; options are SynthConfig fields (nested groups as dicts).
     Returns the counts also recorded in `<out>/_stage.json`.
 
@@ -75,8 +76,8 @@ def make_synth_corpus(out, talks: int = 3, seed: int = 0, *, overwrite: bool = F
     config = cfg.to_json()
     with artifact_writer(out, STAGE, config=config, overwrite=overwrite) as w:
         with artifact_writer(w.path / "corpus", STAGE, config=config) as cw:
-            pool = min(workers, cfg.talks // max(1, talks_per_worker))
-            summaries = _run_talks(cfg, w.path, cw.path, pool, progress)
+            pool = min(workers, cfg.talks // max(1, talks_per_worker)) if executor == "local" else workers
+            summaries = _run_talks(cfg, w.path, cw.path, pool, progress, executor, ray_address)
             speakers = {s.video: s.speaker for s in summaries}
             split_of_speaker = assign_splits([s.speaker for s in summaries], cfg.seed, cfg.splits)
             split_of = {v: split_of_speaker[spk] for v, spk in speakers.items()}
@@ -118,10 +119,13 @@ def make_synth_corpus(out, talks: int = 3, seed: int = 0, *, overwrite: bool = F
     return counts
 
 
-def _run_talks(cfg: SynthConfig, root: Path, corpus_root: Path, workers: int, progress: bool) -> list[TalkSummary]:
+def _run_talks(cfg: SynthConfig, root: Path, corpus_root: Path, workers: int, progress: bool,
+               executor: str = "local", ray_address: str | None = None) -> list[TalkSummary]:
     jobs = [(i, cfg, str(root), str(corpus_root)) for i in range(cfg.talks)]
-    # spawn: espeak is a process-global C engine; never fork a process that may have loaded it
-    return map_videos(_one_talk, jobs, workers, desc="synth talks", mp_context="spawn")
+    # spawn: espeak is a process-global C engine; never fork a process that may have loaded it (Ray's workers
+    # are fresh processes too)
+    return map_videos(_one_talk, jobs, workers, desc="synth talks", mp_context="spawn", executor=executor,
+                      ray_address=ray_address)
 
 
 def summary_line(counts: dict, out) -> str:
@@ -137,7 +141,9 @@ def synth_command(cfg: dict) -> None:
         raise TgtError("synth: no output folder; pass out=DIR")
     run = {k: cfg.pop(k) for k in _RUN_KEYS if k in cfg}
     counts = make_synth_corpus(out, overwrite=bool(run.get("overwrite", False)), workers=int(run.get("workers", 1)),
-                               progress=bool(run.get("progress", True)), **cfg)
+                               progress=bool(run.get("progress", True)),
+                               executor=str(run.get("executor") or "local"), ray_address=run.get("ray_address") or None,
+                               **cfg)
     print(summary_line(counts, out))
 
 
