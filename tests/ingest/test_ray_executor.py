@@ -117,6 +117,13 @@ def _files(out: Path) -> dict:
     return json.loads((out / "_stage.json").read_text())["files"]
 
 
+def _stage(out: Path) -> dict:
+    """All of _stage.json but the git commit (others commit to this checkout while tests run)."""
+    d = json.loads((out / "_stage.json").read_text())
+    d.pop("git_commit")
+    return d
+
+
 @pytest.fixture(scope="module")
 def corpus(tmp_path_factory):
     root = _openpose(tmp_path_factory.mktemp("op") / "openpose")
@@ -134,8 +141,8 @@ def test_ingest_is_byte_identical_whatever_the_executor(cluster, corpus, tmp_pat
     assert len([f for f in files if f.startswith("poses/")]) == 12  # 4 videos x 3 clips of 1 s (2.4 s each)
     for name in ("ray", "ray_resume_off"):
         assert _files(tmp_path / name) == files, name
-        # _stage.json too: the executor options are not part of the recorded config
-        assert (tmp_path / name / "_stage.json").read_bytes() == (ref / "_stage.json").read_bytes(), name
+        # the rest of _stage.json too: the executor options are not part of the recorded config
+        assert _stage(tmp_path / name) == _stage(ref), name
     # the input hash made from the workers' hashes is provenance's own digest of the folder
     stage = json.loads((ref / "_stage.json").read_text())
     assert stage["inputs"]["input"]["sha256"] == sha256_input(root)
@@ -197,5 +204,5 @@ def test_synth_is_byte_identical_on_ray(cluster, tmp_path):
     kw = dict(talks=2, seed=4, clips_per_talk=1, progress=False)
     make_synth_corpus(tmp_path / "local", workers=1, **kw)
     make_synth_corpus(tmp_path / "ray", workers=2, executor="ray", **kw)
-    assert (tmp_path / "ray" / "_stage.json").read_bytes() == (tmp_path / "local" / "_stage.json").read_bytes()
+    assert _stage(tmp_path / "ray") == _stage(tmp_path / "local")
     assert _files(tmp_path / "ray" / "corpus") == _files(tmp_path / "local" / "corpus")
