@@ -138,8 +138,8 @@ def check_held_out(corpus, evaluated_ids, artifacts: dict[str, tuple[str, str | 
         seen = seen_keys(path, kind)
         leaked = sorted(evaluated[k] for k in set(evaluated) & seen)
         if leaked:
-            raise InputError(path, f"the {label.replace('_', ' ')} has seen {len(leaked)} of the {len(evaluated)} "
-                             f"evaluated segments (e.g. {leaked[0]}); evaluate on held-out segments (another "
-                             "corpus, or split=test of a corpus it was not built from)")
+            raise InputError(path, f"the provenance of the {label.replace('_', ' ')} holds {len(leaked)} of the "
+                             f"{len(evaluated)} evaluated segments (e.g. {leaked[0]}): it has seen them; evaluate "
+                             "on held-out segments (another corpus, or a split it was not built from)")
         out[label] = len(seen)
     return out

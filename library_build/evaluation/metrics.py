@@ -133,7 +133,7 @@ def frechet_distance(mu1, sigma1, mu2, sigma2) -> float:
         eps = np.eye(len(sigma1)) * 1e-6
         covmean = linalg.sqrtm((sigma1 + eps) @ (sigma2 + eps))
     covmean = np.real(covmean)
-    return float(diff @ diff + np.trace(sigma1) + np.trace(sigma2) - 2 * np.trace(covmean))
+    return max(0.0, float(diff @ diff + np.trace(sigma1) + np.trace(sigma2) - 2 * np.trace(covmean)))
 
 
 def gaussian_of(features: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -48,7 +48,7 @@ def test_eval_refuses_seen_segments_and_accepts_held_out_ones(split_built, tmp_p
     train_ids = list(c.segments_df.loc[c.segments_df["split"] == "train", "id"])
     test_ids = list(c.segments_df.loc[c.segments_df["split"] == "test", "id"])
     assert check_held_out(c, test_ids, {"libraries": ("libraries", out)}) == {"libraries": len(train_ids)}
-    with pytest.raises(InputError, match=r"libraries: the libraries has seen 1 of the 2 evaluated segments"):
+    with pytest.raises(InputError, match=r"libraries: the provenance of the libraries holds 1 of the 2 evaluated segments"):
         check_held_out(c, [test_ids[0], train_ids[0]], {"libraries": ("libraries", out)})
     # another corpus reusing the ids with other words: nothing seen
     other = read_corpus(split_corpus(factory, tmp_path / "other", seed=5))
