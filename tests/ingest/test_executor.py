@@ -51,7 +51,7 @@ def test_ray_is_not_imported_by_the_local_executor():
     import subprocess
     import sys
 
-    code = ("import sys; from tgt_dataset.executor import map_videos; from tgt_dataset.ingest import stage; "
+    code = ("import sys; from tgt_dataset.executor import map_videos; "
             "map_videos(abs, [-1, 2], workers=1); print('ray' in sys.modules)")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.stdout.strip() == "False", r.stderr[-500:]

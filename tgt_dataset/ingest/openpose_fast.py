@@ -90,9 +90,10 @@ def _parse(folder: str, names: list[tuple[int, str]]):
     has: list[tuple[bool, bool, bool]] = []
     rows: list[int] = []
     nb3 = None
+    prefix = os.path.join(folder, "")
     for n, fname in names:
         try:
-            with open(os.path.join(folder, fname), "rb") as f:
+            with open(prefix + fname, "rb", buffering=0) as f:  # unbuffered: one read of the whole file
                 if os.fstat(f.fileno()).st_size > limit:
                     return None
                 data = f.read()
