@@ -6,7 +6,7 @@ talks: 8                     # synthetic talks (videos)
 clips_per_talk: 6
 eval_segments: 12            # held-out clips evaluated by `tgt eval motion`
 heldout_talks: 3             # talks of the held-out synthetic corpus (another seed) the evaluation uses
-lifter_epochs: 6             # short lifter training (150 batches each) so the demo stays within minutes
+lifter_epochs: 6             # short lifter training (150 batches of 32 windows each) so the demo stays within minutes
 lifter_talks: 8              # talks of the lifter's own synthetic corpus (seed + 2000: other speakers)
 release_version: 0.1.0
 allow_missing: false         # skip commands this checkout lacks instead of failing

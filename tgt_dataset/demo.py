@@ -22,11 +22,12 @@ def demo_steps(cfg: dict) -> list[tuple[str, list[str]]]:
     common = [f"work={work}", f"seed={cfg['seed']}", f"workers={cfg['workers']}", f"device={cfg['device']}"]
     if cfg["overwrite"]:
         common.append("overwrite=true")
-    # the default (temporal) lifter, trained briefly on one thread (several times faster than torch's default
+    # the default (temporal) lifter, trained briefly (batch 32: half the cost of 64 for the same quality on a
+    # tuning corpus, docs/decisions/temporal-lifter.md) on one thread (several times faster than torch's default
     # when the cores are shared): the demo must finish in minutes on 2 cores
     lifter = (["max_epochs=2", "steps_per_epoch=50", "hidden=128", "val_poses=500", "stat_poses=2000",
                "temporal.channels=32"] if tiny
-              else [f"max_epochs={cfg['lifter_epochs']}", "steps_per_epoch=150"]) + ["threads=1"]
+              else [f"max_epochs={cfg['lifter_epochs']}", "steps_per_epoch=150", "batch_size=32"]) + ["threads=1"]
     text = ["encoder=tiny", "epochs=2"] if tiny else []
     steps = [
         ("synth", [f"talks={cfg['talks']}", f"clips_per_talk={cfg['clips_per_talk']}"]),

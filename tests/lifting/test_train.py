@@ -13,12 +13,13 @@ def test_tiny_lifter_learns(tiny_lifter, motion_corpus):
     assert len(h["epoch"]) >= 2 and h["val_mpjpe_mm"][-1] < h["val_mpjpe_mm"][0]
     assert h["train_loss"][-1] < h["train_loss"][0]
     _, val = split_clips(read_motion_corpus(motion_corpus), 0.3, 0)
-    res = evaluate_lifter(lifter, val, max_poses=500)
+    res = evaluate_lifter(lifter, val, max_poses=500, chunk_frames=25)  # 1-s pieces: several cameras
     # even a 64-unit network after a few seconds knows more than the mean pose
     assert res.mpjpe_mm["lifter"] < res.mpjpe_mm["mean pose"]
     assert res.p_mpjpe_mm["lifter"] < res.p_mpjpe_mm["mean pose"]
     table = format_table(res)
-    assert "l_wrist" in table and table.splitlines()[-1].startswith("mean")
+    assert "l_wrist" in table and any(line.startswith("mean ") for line in table.splitlines())
+    assert any(line.startswith("MPJVE mm/f") for line in table.splitlines())
 
 
 def test_training_is_seeded(motion_corpus):
