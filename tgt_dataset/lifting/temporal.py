@@ -23,7 +23,6 @@ import warnings
 from dataclasses import asdict, dataclass
 
 import numpy as np
-import pandas as pd
 import torch
 from torch import nn
 
