@@ -19,7 +19,11 @@ import os
 from pathlib import Path
 
 import numpy as np
-import orjson
+
+try:
+    import orjson
+except ImportError:  # an environment without requirements.txt's pin: the reference reader does the work
+    orjson = None
 
 from tgt_dataset.input_guard import cap
 from tgt_dataset.skeletons import get_skeleton
@@ -360,6 +364,8 @@ def track_speaker_video(bodies: np.ndarray, rows: np.ndarray, n_people: np.ndarr
 def read_fast(folder, *, name=None, max_jump=1.0, reacquire=25, frames=None, keypoints="auto",
               coordinates="auto", image_size=None) -> OpenPoseVideo | None:
     """read_openpose_folder's fast path (module doc); None: let the reference read it."""
+    if orjson is None:
+        return None
     folder = Path(folder)
     if frames is not None:  # a given listing: only files directly in the folder
         if any(Path(p).parent != folder for _, p in frames):
