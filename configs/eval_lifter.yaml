@@ -30,6 +30,7 @@ lift:                          # the `tgt lift` options of the chain (as in conf
   smooth_2d_lambda: 10.0
   smooth_3d: whittaker
   smooth_3d_lambda: 7.0
+  smooth_3d_trunk_lambda: 0.0
   one_euro_min_cutoff: 1.0
   one_euro_beta: 0.5
   batch_size: 4096

@@ -22,6 +22,8 @@ smooth_2d_lambda: 10.0         # Whittaker smoothness of the 2D (larger = smooth
 smooth_3d: whittaker           # filter of the lifted 3D: none | whittaker | one_euro | savgol (measured:
                                # docs/decisions/temporal-lifter.md)
 smooth_3d_lambda: 7.0          # Whittaker smoothness of the 3D
+smooth_3d_trunk_lambda: 0.0    # Whittaker smoothness of the trunk joints (spine, neck, shoulders, hips); 0 = as
+                               # smooth_3d_lambda (measured, not adopted: docs/decisions/temporal-lifter.md)
 one_euro_min_cutoff: 1.0       # One-Euro: cutoff at rest, Hz ...
 one_euro_beta: 0.5             # ... raised by this per (shoulder length, or metre) per second of speed
 truth: null                    # optional corpus with the true 3D of the same segments (e.g. ${work}/synth/corpus):

@@ -17,6 +17,7 @@ from .smoothing import apply_filter
 
 LIFTABLE_SKELETONS = ("openpose_body25", "openpose_coco18", "yoon_8", "canonical")
 OBSERVED_2D = np.concatenate([IN_IDX, [J("neck")]])  # joints the network sees (spine is derived)
+TRUNK_IDX = np.array([J(n) for n in ("spine", "neck", "l_shoulder", "r_shoulder", "l_hip", "r_hip")])
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,8 @@ class LiftParams:
     smooth_2d_lambda: float = 10.0  # Whittaker smoothness of the 2D (frames; larger = smoother)
     smooth_3d: str = "whittaker"  # filter of the lifted 3D: none | whittaker | one_euro | savgol
     smooth_3d_lambda: float = 7.0  # Whittaker smoothness of the 3D
+    smooth_3d_trunk_lambda: float = 0.0  # Whittaker smoothness of the trunk joints (spine, neck, shoulders, hips),
+    # whose motion relative to the pelvis is slow in people; 0 = as smooth_3d_lambda
     one_euro_min_cutoff: float = 1.0  # One-Euro: cutoff at rest, Hz ...
     one_euro_beta: float = 0.5  # ... raised by this per (shoulder length or metre) per second of speed
     batch_size: int = 4096
@@ -144,8 +147,12 @@ def lift_clip(lifter: Lifter, uv: np.ndarray, confidence: np.ndarray | None, par
     if params.smooth_3d != "none":
         w3 = np.where(direct, np.maximum(conf, 0.1), 0.1)  # joints without a 2D observation count a little
         lost = np.isnan(pose).any(-1)
-        pose = apply_filter(params.smooth_3d, pose, fps, w3, params.smooth_3d_lambda, params.smooth_window,
+        raw = pose
+        pose = apply_filter(params.smooth_3d, raw, fps, w3, params.smooth_3d_lambda, params.smooth_window,
                             params.one_euro_min_cutoff, params.one_euro_beta)
+        if params.smooth_3d == "whittaker" and params.smooth_3d_trunk_lambda > 0:
+            pose[:, TRUNK_IDX] = apply_filter("whittaker", raw[:, TRUNK_IDX], fps, w3[:, TRUNK_IDX],
+                                              params.smooth_3d_trunk_lambda)
         pose[lost] = np.nan  # filters do not invent lost frames
     pose[:, J("pelvis")] = np.where(np.isnan(pose[:, J("pelvis")]), np.nan, 0.0)
 
