@@ -122,7 +122,7 @@ def eval_sequences(clips: list[MotionClip], max_fps: float, max_poses: int, chun
         n = max(1, int(np.ceil(len(p) / chunk_frames)))
         for k in range(n):
             sl = slice(k * len(p) // n, (k + 1) * len(p) // n)
-            if sl.stop - sl.start >= 2:
+            if sl.stop > sl.start:  # single poses too (per-frame scores only)
                 pieces.append((p[sl].astype(np.float64), m[sl], c.fps / step))
     if not pieces:
         raise TgtError("no frames to evaluate on")
