@@ -94,3 +94,26 @@ def test_unexpected_files_get_the_reference_error(tmp_path, bad):
         read_openpose_folder_reference(folder)
     assert str(fast_err.value) == str(ref_err.value)
     assert "x_000000000003_keypoints.json" in str(fast_err.value)
+
+
+def test_input_hash_from_the_readers_hashes_is_provenances_digest(tmp_path):
+    """The stage builds the input folder's sha256 from the frames' hashes the reader made while reading them
+    (each file read once); files no reader read (notes, hidden files, nested folders, links) it hashes itself."""
+    from tgt_dataset.ingest.common import IngestParams
+    from tgt_dataset.ingest.stage import ingest
+    from tgt_dataset.provenance import sha256_input
+
+    root = tmp_path / "op"
+    root.mkdir()
+    _messy_video(root / "talk", np.random.default_rng(1), frames=30)
+    (root / "README.txt").write_text("notes")
+    (root / ".hidden").write_text("x")
+    (root / "extra" / "deeper").mkdir(parents=True)
+    (root / "extra" / "deeper" / "notes.txt").write_text("deep")
+    (root / "talk" / "notes.txt").write_text("not a frame")
+    (root / "link.txt").symlink_to(root / "README.txt")
+    (root / "linked_folder").symlink_to(root / "extra")
+    out = tmp_path / "corpus"
+    ingest("openpose", root, out, IngestParams("openpose"), workers=1)
+    stage = json.loads((out / "_stage.json").read_text())
+    assert stage["inputs"]["input"]["sha256"] == sha256_input(root)

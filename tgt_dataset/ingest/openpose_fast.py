@@ -183,9 +183,9 @@ def _coordinates(a: np.ndarray, rows: np.ndarray, t: int) -> str | None:
     seen = _seen(a)
     if not seen.any():
         return "pixels"
-    xy = a[..., :2]
-    big = np.where(seen[..., None], np.abs(xy), -np.inf).max(axis=(1, 2))
-    small = np.where(seen[..., None], xy, np.inf).min(axis=(1, 2))
+    x, y = a[..., 0], a[..., 1]
+    big = np.where(seen, np.maximum(np.abs(x), np.abs(y)), -np.inf).max(axis=1)  # max of maxima: exact
+    small = np.where(seen, np.minimum(x, y), np.inf).min(axis=1)
     count = seen.sum(axis=1)
     fmax = np.full(t, -np.inf)
     fmin = np.full(t, np.inf)

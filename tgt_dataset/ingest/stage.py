@@ -172,18 +172,20 @@ def folder_sha256(input_path, results) -> str | None:
             for name, digest in files.items():
                 known[prefix + name] = digest
     files = {}
-    # the same files as provenance.file_manifest (every file under root, symlinked folders not entered)
-    for dirpath, dirnames, filenames in os.walk(root):
-        rel = os.path.relpath(dirpath, root)
-        prefix = "" if rel == "." else rel.replace(os.sep, "/") + "/"
-        for name in filenames:
-            if name == STAGE_FILE:
-                continue
-            full = os.path.join(dirpath, name)
-            if not os.path.isfile(full):
-                continue
-            key = prefix + name
-            files[key] = known.get(key) or sha256_file(Path(full))
+
+    # the same files as provenance.file_manifest: every file under root (symlinks to files followed),
+    # symlinked folders not entered; scandir's cached types spare a stat per file
+    def walk(folder: str, prefix: str) -> None:
+        with os.scandir(folder) as it:
+            entries = list(it)
+        for e in entries:
+            if e.is_dir(follow_symlinks=False):
+                walk(e.path, prefix + e.name + "/")
+            elif e.name != STAGE_FILE and e.is_file():
+                key = prefix + e.name
+                files[key] = known.get(key) or sha256_file(Path(e.path))
+
+    walk(root, "")
     return hashlib.sha256(json.dumps(files, sort_keys=True).encode()).hexdigest()
 
 
