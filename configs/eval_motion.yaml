@@ -1,9 +1,9 @@
 defaults:
   - common
   - _self_
-corpus: ${work}/annotated                # ground-truth 3D motion (any corpus: a held-out `tgt synth` output works)
-audio_dir: ${work}/synth/audio           # the clips' own speech: <video>.wav, cut to each clip
-split: test                              # test | val | train | all (every segment of `corpus`)
+corpus: ${work}/heldout/corpus           # ground-truth 3D of clips no model saw (`tgt demo` makes it: another seed)
+audio_dir: ${work}/heldout/audio         # the clips' own speech: <video>.wav, cut to each clip
+split: all                               # test | val | train | all (every segment of `corpus`)
 max_segments: 20                         # 0: every segment of the split
 systems: [ground_truth, noise_floor, ours, ours_paper, random, robot]
                                          # noise_floor: training truth scored against the held-out truth
