@@ -17,6 +17,7 @@ log = logging.getLogger(__name__)
 
 def demo_steps(cfg: dict) -> list[tuple[str, list[str]]]:
     """(command, overrides) for every step; `preset` tiny shrinks the training steps for tests."""
+    from .cli import as_typed  # demo sentences are free text, as a person would type them
     work = str(Path(cfg["work"]).resolve())
     tiny = cfg["preset"] == "tiny"
     common = [f"work={work}", f"seed={cfg['seed']}", f"workers={cfg['workers']}", f"device={cfg['device']}"]
@@ -45,7 +46,7 @@ def demo_steps(cfg: dict) -> list[tuple[str, list[str]]]:
         ("build-libraries", ["encoder=tiny"] if tiny else []),
     ]
     for i, sentence in enumerate(cfg["sentences"]):
-        steps.append(("generate", [f"text='{sentence}'", f"out={work}/generated/demo_{i}"]
+        steps.append(("generate", [as_typed(f"text={sentence}"), f"out={work}/generated/demo_{i}"]
                       + (["video=false"] if tiny else [])))
     steps += [
         # FGD features learnt from the motion the systems are compared with (the true 3D here)
