@@ -4,25 +4,20 @@ A segment is known by a fingerprint of its id *and* its transcript (`sha1(id + "
 keeps both through synth -> ingest -> lift -> annotate, so libraries cut from the lifted corpus and the true 3D
 of the synthetic corpus name the same segment; two synthetic corpora of different seeds reuse ids but not texts.
 
-Libraries and the FGD autoencoder write `segments.json` ({"corpus", "split", "segments": [ids], "keys":
-[fingerprints]}) when they are built. The classifier and the word selector record their training corpus and data
-settings in `training_args.json`; the segments they trained and validated on are recomputed from them with the
-training code's own split functions (deterministic given the seed)."""
+Libraries, the FGD autoencoder and the two text models (their training and validation segments) write
+`segments.json` ({"corpus", "split", "segments": [ids], "keys": [fingerprints]}, tgt_dataset/segment_record.py)
+when they are built; an artifact without one is refused (an FGD autoencoder without one is given its training
+corpus's train split, which is what `tgt train fgd-ae` always used)."""
 
 from __future__ import annotations
 
-import hashlib
 import json
 from pathlib import Path
 
 from tgt_dataset.errors import InputError
+from tgt_dataset.segment_record import SEGMENTS_FILE, fingerprint
 
-SEGMENTS_FILE = "segments.json"
 SPLITS = ("train", "val", "test")
-
-
-def fingerprint(segment_id: str, text: str) -> str:
-    return hashlib.sha1(f"{segment_id}\n{' '.join(str(text).split())}".encode()).hexdigest()[:16]
 
 
 def corpus_split_ids(corpus, split: str) -> list[str]:
@@ -70,38 +65,10 @@ def _read_record(path: Path) -> set[str] | None:
         raise InputError(f, f"unreadable segment record ({e})")
 
 
-def _text_model_keys(path: Path) -> set[str] | None:
-    """Train and validation segments of a classifier / word selector, recomputed from training_args.json."""
-    f = path / "training_args.json"
-    if not f.is_file():
-        return None
-    args = json.loads(f.read_text())
-    from training.train import DataSettings, classifier_splits, load_examples
-    from training.selector import selector_examples, selector_splits
-
-    corpus = Path(args["corpus"])
-    if not corpus.exists():
-        raise InputError(path, f"cannot tell which segments it was trained on: its training corpus {corpus} is "
-                         "gone")
-    d = dict(args.get("data") or {})
-    for k in ("sources", "fractions", "sizes"):
-        if k in d:
-            d[k] = tuple(d[k])
-    data = DataSettings(**{k: v for k, v in d.items() if k in DataSettings.__dataclass_fields__})
-    examples = load_examples(corpus, data)
-    if args.get("task") == "imagistic_word_selection":
-        examples = selector_splits(selector_examples(examples, args.get("texts", "with_remark")), data)
-    else:
-        examples = classifier_splits(examples, data)
-    return {fingerprint(e.id, " ".join(e.words)) for e in examples if e.split in ("train", "val")}
-
-
 def seen_keys(path, kind: str) -> set[str]:
     """Fingerprints of the segments an artifact was built / trained / validated on."""
     path = Path(path)
     keys = _read_record(path)
-    if keys is None and kind in ("classifier", "word_selector"):
-        keys = _text_model_keys(path)
     if keys is None and kind == "fgd_ae":
         keys = _fgd_keys(path)
     if keys is None:

@@ -13,6 +13,7 @@ from dataclasses import asdict
 import numpy as np
 
 from tgt_dataset.artifacts import artifact_writer, check_can_write
+from tgt_dataset.segment_record import SEGMENTS_FILE, segment_record
 from tgt_dataset.errors import TgtError
 from tgt_dataset.text_encoder import load_tokenizer, resolve_encoder, word_token_ids
 
@@ -119,6 +120,8 @@ def train_word_selector(corpus, out, *, encoder=None, settings: TrainSettings = 
         fitted.save(w.path)
         w.write_json("training_args.json", args)
         w.write_json("metrics.json", metrics)
+        w.write_json(SEGMENTS_FILE, segment_record(corpus, {e.id: " ".join(e.words) for e in train + val},
+                                                   "train+val"))
         plot_curves(result.history, w.file("curves.png"), "average precision")
         w.counts.update(texts=len(examples), train_texts=len(train))
     return metrics

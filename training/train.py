@@ -20,6 +20,7 @@ import numpy as np
 from tgt_dataset.artifacts import artifact_writer, check_can_write
 from tgt_dataset.corpus import read_corpus
 from tgt_dataset.errors import TgtError
+from tgt_dataset.segment_record import SEGMENTS_FILE, segment_record
 from tgt_dataset.text_encoder import WORD_HEAD_FILE, load_tokenizer, resolve_encoder
 
 from .augment import Augmentation, augment
@@ -177,6 +178,8 @@ def train_classifier(corpus, out, *, encoder=None, settings: TrainSettings = Tra
         fitted.save(w.path)
         w.write_json("training_args.json", args)
         w.write_json("metrics.json", metrics)
+        w.write_json(SEGMENTS_FILE, segment_record(corpus, {e.id: " ".join(e.words) for e in examples
+                                                           if e.split in ("train", "val")}, "train+val"))
         if metrics["test"]:
             plot_confusion(metrics["test"]["window"], w.file("confusion.png"), "test")
         plot_curves(r.history, w.file("curves.png"), "macro-F1")

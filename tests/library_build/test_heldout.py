@@ -63,3 +63,20 @@ def test_unrecorded_artifacts_are_refused_and_bad_splits_named(split_built, tmp_
         seen_keys(tmp_path / "old", "libraries")
     with pytest.raises(TgtError, match="split='dev'"):
         build_libraries(corpus, tmp_path / "x", embed=factory.hash_embed, progress=False, split="dev")
+
+
+def test_text_models_record_the_segments_they_saw(split_built, tmp_path):
+    """The classifier records its train and validation segments; an evaluation of one of them is refused."""
+    import json
+
+    from training.loop import TrainSettings
+    from training.train import train_classifier
+
+    _, corpus, _ = split_built
+    train_classifier(corpus, tmp_path / "clf", encoder="tiny", settings=TrainSettings(epochs=1, progress=False))
+    rec = json.loads((tmp_path / "clf" / SEGMENTS_FILE).read_text())
+    c = read_corpus(corpus)
+    assert rec["split"] == "train+val" and set(rec["segments"]) <= set(c.segments_df["id"])
+    seen = rec["segments"][0]
+    with pytest.raises(InputError, match="provenance of the classifier holds 1 of the 1"):
+        check_held_out(c, [seen], {"classifier": ("classifier", tmp_path / "clf")})
