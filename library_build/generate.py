@@ -41,7 +41,7 @@ class GeneratorConfig:
     preset: str = "default"  # the name of the preset these values came from (recorded in plans)
     blend: int = 7  # frames of each join between consecutive gestures (authors: 7 at 25 fps)
     join: str = "hermite"  # hermite: cubic, position- and velocity-continuous | linear: the authors' ramp
-    smooth_sigma: float = 1.0  # light Gaussian smoothing of the merged motion, in frames (0: off)
+    smooth_sigma: float = 0.0  # Gaussian smoothing of the merged motion, in frames (0: off; 1 suited the per-frame lifter)
     rest_frames: int = 12  # frames to reach the rest pose at the end (a robot ends at rest)
     max_stretch: float = 1.6  # an imagistic gesture is stretched at most this much; the rest of its span holds
     min_span_frames: int = 10  # a run of words shorter than this joins its neighbour (no 2-frame gestures)
