@@ -21,11 +21,12 @@ EXIT_WITHIN_S = 10.0
 
 @pytest.fixture(scope="module")
 def openpose_videos(tmp_path_factory):
-    """4 videos x 1500 frames of OpenPose JSON: long enough that ingest with 2 workers runs for seconds."""
+    """16 videos x 1500 frames of OpenPose JSON: long enough that ingest with 2 workers runs for seconds even
+    with the fast reader (about 6,000-13,000 frames/s here)."""
     root = tmp_path_factory.mktemp("op")
     rng = np.random.default_rng(0)
     person = body25_person(rng)
-    for v in range(4):
+    for v in range(16):
         d = root / f"talk{v}"
         d.mkdir()
         for t in range(1500):
@@ -65,7 +66,8 @@ def test_ingest_with_workers_stops_cleanly(openpose_videos, tmp_path, sig, to_gr
     proc = _start(["ingest", "source=openpose", f"input={openpose_videos}", f"out={out}", "workers=2",
                    f"work={tmp_path}/w"], cwd=tmp_path)
     kids = _wait_for_workers(proc, 2)
-    time.sleep(0.5)
+    time.sleep(0.2)
+    assert proc.poll() is None, "ingest finished before the signal: the test data is too small for this machine"
     t0 = time.monotonic()
     os.killpg(proc.pid, sig) if to_group else os.kill(proc.pid, sig)
     if again:
@@ -84,18 +86,20 @@ def test_ingest_with_workers_stops_cleanly(openpose_videos, tmp_path, sig, to_gr
     assert sorted(p.name for p in tmp_path.iterdir()) == [], "a temporary or partial artifact was left"
 
 
-def test_synth_with_spawned_workers_stops_cleanly(tmp_path):
+@pytest.mark.parametrize("sig,to_group,code", [(signal.SIGINT, True, 130), (signal.SIGTERM, False, 143)])
+def test_synth_with_spawned_workers_stops_cleanly(tmp_path, sig, to_group, code):
     proc = _start(["synth", f"out={tmp_path}/synth", "talks=8", "workers=2", "seed=3", f"work={tmp_path}/w"],
                   cwd=tmp_path)
     kids = _wait_for_workers(proc, 2)
     time.sleep(1.0)
-    os.killpg(proc.pid, signal.SIGINT)
+    os.killpg(proc.pid, sig) if to_group else os.kill(proc.pid, sig)
     try:
         _, err = proc.communicate(timeout=EXIT_WITHIN_S)
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
-        pytest.fail("synth hung after Ctrl-C")
-    assert proc.returncode == 130, err[-800:]
+        pytest.fail("synth hung after the signal")
+    assert proc.returncode == code, err[-800:]
+    assert "Traceback" not in err, err[-1500:]
     _, alive = psutil.wait_procs(kids, timeout=2.0)
     assert alive == []
     assert [p.name for p in Path(tmp_path).iterdir()] == []
