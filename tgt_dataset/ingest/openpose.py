@@ -212,11 +212,7 @@ def track_speaker(bodies: list[list[np.ndarray]], upper: list[int], max_jump: fl
             xy = ups[None, :, :, :2]
             if mirror is not None:
                 xy = np.concatenate([xy, ups[None, :, mirror, :2]])  # (labellings, P, U, 2)
-            d = np.sqrt(((xy - last) ** 2).sum(axis=-1))  # NaN where either pose misses the joint
-            seen = ~np.isnan(d)
-            n = seen.sum(axis=-1)
-            mean = np.where(n > 0, np.where(seen, d, 0.0).sum(axis=-1) / np.maximum(n, 1), np.inf)
-            dist = mean.min(axis=0)
+            dist = mean_joint_distance(xy, last).min(axis=0)
             k = int(np.argmin(dist))
             if not dist[k] <= max_jump * scale:
                 out.append(None)
@@ -337,6 +333,31 @@ def _check_coordinates(told: str, found: str, path) -> None:
                                "(-1..1, --keypoint_scale 4) or auto")
 
 
+def normalised_space(coordinates: str, found: str | None, image_size) -> tuple[str, str]:
+    """(space, report note) for normalised coordinates ("unit" 0..1 or "signed" -1..1): pixels when the frame
+    size is known, else image_norm."""
+    scale = "0..1 (OpenPose --keypoint_scale 3)" if coordinates == "unit" else "-1..1 (--keypoint_scale 4)"
+    if image_size is not None:
+        space, note = "image_px", (f"coordinates normalised {scale}, converted to pixels of a {image_size[0]:g} x "
+                                   f"{image_size[1]:g} frame")
+    else:
+        space, note = "image_norm", (f"coordinates normalised {scale}, stored as such (image_norm: 0..1 of the "
+                                     "frame's width and height; image_width and image_height turn them into "
+                                     "pixels); the pixel-size filters are not applied")
+    if coordinates == "unit" and found == "unit":
+        note += "; a -1..1 output whose points never go below 0 looks the same: then pass coordinates=signed"
+    return space, note
+
+
+def mean_joint_distance(xy: np.ndarray, last: np.ndarray) -> np.ndarray:
+    """Mean over the joints both poses see of the distance between `xy` (..., J, 2) and `last` (J, 2); inf
+    where they share no joint (NaN marks a missing joint)."""
+    d = np.sqrt(((xy - last) ** 2).sum(axis=-1))
+    seen = ~np.isnan(d)
+    n = seen.sum(axis=-1)
+    return np.where(n > 0, np.where(seen, d, 0.0).sum(axis=-1) / np.maximum(n, 1), np.inf)
+
+
 def _rescale(kp: np.ndarray, coordinates: str, size: tuple[float, float] | None) -> np.ndarray:
     """Raw (J, 3) normalised points -> 0..1 of the frame, or pixels of `size` (width, height); missing points
     stay 0, 0, 0. OpenPose's 0..1 puts (0, 0) at the top-left pixel and (1, 1) at the bottom-right one."""
@@ -444,21 +465,12 @@ def read_openpose_folder_reference(folder, *, name: str | None = None, max_jump:
             notes.append("coordinates=pixels given, though every point lies within -1..1 (normalised?)")
     space = "image_px"
     if coordinates != "pixels":
-        scale = "0..1 (OpenPose --keypoint_scale 3)" if coordinates == "unit" else "-1..1 (--keypoint_scale 4)"
         for people in per_frame:
             for person in people:
                 for k in person:
                     person[k] = _rescale(person[k], coordinates, image_size)
-        if image_size is not None:
-            notes.append(f"coordinates normalised {scale}, converted to pixels of a {image_size[0]:g} x "
-                         f"{image_size[1]:g} frame")
-        else:
-            space = "image_norm"
-            notes.append(f"coordinates normalised {scale}, stored as such (image_norm: 0..1 of the frame's "
-                         "width and height; image_width and image_height turn them into pixels); the "
-                         "pixel-size filters are not applied")
-        if coordinates == "unit" and found == "unit":
-            notes[-1] += "; a -1..1 output whose points never go below 0 looks the same: then pass coordinates=signed"
+        space, note = normalised_space(coordinates, found, image_size)
+        notes.append(note)
 
     # joint layout
     everyone = [person["body"] for people in per_frame for person in people]

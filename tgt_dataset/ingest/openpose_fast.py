@@ -29,6 +29,7 @@ from tgt_dataset.input_guard import cap
 from tgt_dataset.skeletons import get_skeleton
 
 from .openpose import (_FRAME_RE, BODY_SKELETONS, LAYOUTS, NATIVE_SKELETON, UNIT_MAX, UPPER_NAMES, OpenPoseVideo,
+                       mean_joint_distance, normalised_space,
                        _check_coordinates, _layout_votes, detect_layout)
 
 _PARTS = (("face_keypoints_2d", 70), ("hand_left_keypoints_2d", 21), ("hand_right_keypoints_2d", 21))
@@ -340,11 +341,7 @@ def track_speaker_video(bodies: np.ndarray, rows: np.ndarray, n_people: np.ndarr
         if last is None or lost > reacquire:
             k = argmax_conf(i)
         else:
-            d = np.sqrt(((lab[i, :, :p] - last) ** 2).sum(axis=-1))
-            seen = ~np.isnan(d)
-            n = seen.sum(axis=-1)
-            mean = np.where(n > 0, np.where(seen, d, 0.0).sum(axis=-1) / np.maximum(n, 1), np.inf)
-            dist = mean.min(axis=0)
+            dist = mean_joint_distance(lab[i, :, :p], last).min(axis=0)
             k = int(np.argmin(dist))
             if not dist[k] <= max_jump * scale:
                 lost += 1
@@ -395,18 +392,9 @@ def read_fast(folder, *, name=None, max_jump=1.0, reacquire=25, frames=None, key
             notes.append("coordinates=pixels given, though every point lies within -1..1 (normalised?)")
     space = "image_px"
     if coordinates != "pixels":
-        scale = "0..1 (OpenPose --keypoint_scale 3)" if coordinates == "unit" else "-1..1 (--keypoint_scale 4)"
         a = _rescale(a, coordinates, image_size)
-        if image_size is not None:
-            notes.append(f"coordinates normalised {scale}, converted to pixels of a {image_size[0]:g} x "
-                         f"{image_size[1]:g} frame")
-        else:
-            space = "image_norm"
-            notes.append(f"coordinates normalised {scale}, stored as such (image_norm: 0..1 of the frame's "
-                         "width and height; image_width and image_height turn them into pixels); the "
-                         "pixel-size filters are not applied")
-        if coordinates == "unit" and found == "unit":
-            notes[-1] += "; a -1..1 output whose points never go below 0 looks the same: then pass coordinates=signed"
+        space, note = normalised_space(coordinates, found, image_size)
+        notes.append(note)
 
     body_raw = a[:, :n_body] if n_body else np.zeros((0, 25, 3))
     if n_body is None:
