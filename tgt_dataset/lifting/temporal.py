@@ -31,6 +31,7 @@ from tgt_dataset.errors import TgtError
 from .augment import Augment, augment_sequences
 from .cameras import CameraRanges, camera_to_project_axes, known_fields, sample_cameras
 from .data import IN_IDX, J, LOWER_IDX, N_CANON, OUT_IDX, MotionClip, Standardiser, network_targets
+from .train import record_epoch
 
 log = logging.getLogger(__name__)
 
@@ -477,16 +478,8 @@ def train_temporal(train_clips: list[MotionClip], val_clips: list[MotionClip], p
             steps += k
         net.eval()
         v = val_mm(val_sets["noisy"])
-        history["epoch"].append(epoch + 1)
-        history["train_loss"].append(total / params.steps_per_epoch)
-        history["val_mpjpe_mm"].append(v)
-        history["val_clean_mpjpe_mm"].append(val_mm(val_sets["clean"]))
-        history["lr"].append(opt.param_groups[0]["lr"])
-        history["seconds"].append(time.perf_counter() - t0)
-        bar.set_postfix(loss=f"{history['train_loss'][-1]:.3f}", val_mm=f"{v:.1f}")
-        if not np.isfinite(history["train_loss"][-1]):
-            raise TgtError(f"train lifter: loss became {history['train_loss'][-1]} at epoch {epoch + 1}; "
-                           "lower lr or check the training data")
+        record_epoch(history, bar, epoch, total / params.steps_per_epoch, v, val_mm(val_sets["clean"]),
+                     opt.param_groups[0]["lr"], t0)
         if v < best - params.min_delta_mm:
             best, best_state, since_best = v, copy.deepcopy(net.state_dict()), 0
         else:

@@ -70,6 +70,21 @@ def _val_mpjpe_mm(lifter: Lifter, views: Views) -> float:
     return 1000.0 * mpjpe(pred, views.target, views.measured)[0]
 
 
+def record_epoch(history: dict, bar, epoch: int, train_loss: float, val_mm: float, val_clean_mm: float,
+                 lr: float, t0: float) -> None:
+    """Append one epoch to the training history (both lifter models), show it, and stop on a diverged loss."""
+    history["epoch"].append(epoch + 1)
+    history["train_loss"].append(train_loss)
+    history["val_mpjpe_mm"].append(val_mm)
+    history["val_clean_mpjpe_mm"].append(val_clean_mm)
+    history["lr"].append(lr)
+    history["seconds"].append(time.perf_counter() - t0)
+    bar.set_postfix(loss=f"{train_loss:.3f}", val_mm=f"{val_mm:.1f}")
+    if not np.isfinite(train_loss):
+        raise TgtError(f"train lifter: loss became {train_loss} at epoch {epoch + 1}; "
+                       "lower lr or check the training data")
+
+
 def train_lifter(train_clips: list[MotionClip], val_clips: list[MotionClip], params: TrainParams,
                  ranges: CameraRanges = CameraRanges(), noise: Noise = Noise(), augment: Augment = Augment(),
                  progress: bool = True) -> tuple[Lifter, dict]:
@@ -134,16 +149,8 @@ def train_lifter(train_clips: list[MotionClip], val_clips: list[MotionClip], par
             apply_max_norm(net, params.max_norm)
             total += float(loss.detach())
         val = _val_mpjpe_mm(lifter, val_views)
-        history["epoch"].append(epoch + 1)
-        history["train_loss"].append(total / params.steps_per_epoch)
-        history["val_mpjpe_mm"].append(val)
-        history["val_clean_mpjpe_mm"].append(_val_mpjpe_mm(lifter, val_clean))
-        history["lr"].append(opt.param_groups[0]["lr"])
-        history["seconds"].append(time.perf_counter() - t0)
-        bar.set_postfix(loss=f"{history['train_loss'][-1]:.3f}", val_mm=f"{val:.1f}")
-        if not np.isfinite(history["train_loss"][-1]):
-            raise TgtError(f"train lifter: loss became {history['train_loss'][-1]} at epoch {epoch + 1}; "
-                           "lower lr or check the training data")
+        record_epoch(history, bar, epoch, total / params.steps_per_epoch, val, _val_mpjpe_mm(lifter, val_clean),
+                     opt.param_groups[0]["lr"], t0)
         if val < best - params.min_delta_mm:
             best, best_state, since_best = val, copy.deepcopy(net.state_dict()), 0
         else:
