@@ -15,6 +15,7 @@ tts: espeak                 # TTS backend (tgt_dataset.speech.tts.get_tts)
 voice: en-us                # TTS voice; rate and pitch are the speaker's
 video: false                # also write video/<video>.mp4 stick-figure videos (opencv, slow)
 video_scale: 0.5            # stick-figure video size relative to 1280x720
+lexicon: all                # concept words: all = the core synonyms (default; corpora as before) | train | heldout = one half of the rich lexicon (tgt_dataset/synth/lexicon_words.json, disjoint concept words) | full = both halves
 progress: true              # progress bar over talks (tqdm, only on a terminal)
 executor: local             # local: process pool of `workers` | ray: Ray tasks (docs/executor.md); same bytes either way
 ray_address: null           # executor=ray: join this running cluster; null starts a local Ray of `workers` CPUs

@@ -43,6 +43,21 @@ class TextExample:
             raise TgtError(f"text {self.id}: {len(self.words)} words but {len(self.labels)} labels")
 
 
+def word_key(word: str) -> str:
+    """How a word is compared with the training vocabulary: lower-cased, surrounding punctuation removed."""
+    return word.lower().strip(".,:;?!\"'()[]")
+
+
+def vocabulary(texts: list[TextExample]) -> set[str]:
+    """The word keys of texts (the training vocabulary when texts are the training texts)."""
+    return {word_key(w) for e in texts for w in e.words}
+
+
+def unseen_masks(texts: list[TextExample], seen: set[str]) -> list[np.ndarray]:
+    """Per text, True for the words whose key is not in `seen` (words never met in training)."""
+    return [np.array([word_key(w) not in seen for w in e.words], bool) for e in texts]
+
+
 def word_labels(words: list[WordTiming], gestures: list[GestureAnnotation], uncovered: str = "ignore") -> list[int]:
     """Class id per word: the type of the span holding the word's midpoint (the shortest one where spans
     overlap, i.e. the more specific annotation); IGNORE or No-Gesture for words in no span."""

@@ -20,7 +20,7 @@ from tgt_dataset.provenance import sha256_input
 
 from .augment import Augmentation
 from .baselines import BowLogReg, majority_label, majority_probs
-from .data import IGNORE, TextExample
+from .data import IGNORE, TextExample, unseen_masks, vocabulary, word_key
 from .metrics import best_threshold, classification_metrics, labelled, selector_metrics
 from .predict import GestureTypeClassifier, load_classifier, load_word_selector, smooth_probs
 from .selector import (prior_val_scores, selector_examples, selector_scores, selector_splits,
@@ -65,11 +65,29 @@ def paper_window(args: dict) -> int:
     return 5 if str(args.get("window", 5)) == "auto" else int(args["window"])
 
 
-def _scores(word_probs_raw: list[np.ndarray], texts: list[TextExample], window: int) -> dict:
+def _scores(word_probs_raw: list[np.ndarray], texts: list[TextExample], window: int, masks=None) -> dict:
+    """Macro-F1 etc. with the window and without; with `masks` (per text, bool per word) only over the masked
+    words (the smoothing still sees the whole text)."""
+    labels = [e.labels for e in texts] if masks is None else \
+        [np.where(m, np.asarray(e.labels, int), IGNORE) for e, m in zip(texts, masks)]
     out = {}
     for name, w in (("window", window), ("no_window", 1)):
-        y, p = labelled([e.labels for e in texts], [smooth_probs(r, w) for r in word_probs_raw])
+        y, p = labelled(labels, [smooth_probs(r, w) for r in word_probs_raw])
         out[name] = classification_metrics(y, p.argmax(-1))
+    return out
+
+
+def unseen_report(systems: dict, texts: list[TextExample], seen: set[str]) -> dict:
+    """The classifier's measures restricted to the labelled words whose key never occurs in the training texts.
+    systems: name -> (raw word probabilities per text, window). -> {"words", "distinct", name: metrics, ...}."""
+    masks = unseen_masks(texts, seen)
+    keys = {word_key(w) for e, m in zip(texts, masks) for w, l, u in zip(e.words, e.labels, m)
+            if u and l != IGNORE}
+    n = int(sum(((np.asarray(e.labels) != IGNORE) & m).sum() for e, m in zip(texts, masks) if len(e.labels)))
+    out = {"words": n, "distinct": len(keys), "examples": sorted(keys)[:12]}
+    if n:
+        for name, (raw, window) in systems.items():
+            out[name] = _scores(raw, texts, window, masks)["window"]
     return out
 
 
@@ -141,10 +159,15 @@ def evaluate_classifier(model_dir, corpus, *, train_corpus=None, encoder=None, s
     cw = "balanced" if args["settings"].get("class_weights", "balanced") == "balanced" else None
     bow_window = paper_window(args)
     bow = BowLogReg(window=bow_window, class_weight=cw, seed=args["settings"].get("seed", 0)).fit(train)
+    bow_raw = bow.word_probs(texts, smooth=False)
     baselines = {
         "majority": _scores(majority_probs(maj, texts), texts, 1)["no_window"],
-        "bow_logreg": _scores(bow.word_probs(texts, smooth=False), texts, bow_window)["window"],
+        "bow_logreg": _scores(bow_raw, texts, bow_window)["window"],
     }
+    # words the model never met: not in any train or val text of its training corpus
+    seen = vocabulary([e for e in train_examples if e.split in ("train", "val")])
+    unseen = unseen_report({"ours": (raw, clf.window), "majority": (majority_probs(maj, texts), 1),
+                            "bow_logreg": (bow_raw, bow_window)}, texts, seen)
     n_train_words = sum(len(e.words) for e in train)
     if finetune_ablation == "auto":
         finetune = device.startswith("cuda") or n_train_words <= finetune_max_words
@@ -155,7 +178,7 @@ def evaluate_classifier(model_dir, corpus, *, train_corpus=None, encoder=None, s
     return {"model": str(model_dir), "corpus": str(corpus), "train_corpus": train_corpus, "split": split,
             "same_corpus": same, "texts": len(texts), "window": clf.window, "paper_window": bow_window, "ours": ours,
             "token_head": token_head,
-            "baselines": baselines, "majority_label": clf.labels[maj], "ablation": rows,
+            "baselines": baselines, "unseen": unseen, "majority_label": clf.labels[maj], "ablation": rows,
             "train_words": n_train_words}
 
 
@@ -180,6 +203,15 @@ def evaluate_word_selector(model_dir, corpus, *, split: str = "auto", device: st
         train = [e for e in tr if e.split == "train"]
         val = [e for e in tr if e.split == "val"]
         thr = best_threshold(*prior_val_scores(train, val, sel.tokenizer))
-        out["word_prior"] = selector_metrics(y, word_prior_scores(train, texts, sel.tokenizer), thr)
+        prior = word_prior_scores(train, texts, sel.tokenizer)
+        out["word_prior"] = selector_metrics(y, prior, thr)
+        # words never met in the selector's training or validation texts
+        m = np.concatenate(unseen_masks(texts, vocabulary(train + val)))
+        keys = {word_key(w) for e in texts for w in e.words} - vocabulary(train + val)
+        u = {"words": int(m.sum()), "distinct": len(keys), "positives": int(y[m].sum())}
+        if m.any():
+            u["ours"] = selector_metrics(y[m], s[m], sel.threshold)
+            u["word_prior"] = selector_metrics(y[m], prior[m], thr)
+        out["unseen"] = u
     return out
 

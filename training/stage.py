@@ -142,6 +142,27 @@ def _ablation_table(rows: list[dict], window: int) -> str:
     return "\n".join(lines)
 
 
+def unseen_line(u: dict) -> str:
+    """The classifier's figures on words never seen in training, beside the baselines, on one line."""
+    head = f"unseen words (in no training or validation text): {u['words']} labelled words, {u['distinct']} distinct"
+    if not u["words"]:
+        return head
+    f1 = {k: u[k]["macro_f1"] for k in ("ours", "majority", "bow_logreg")}
+    per = " ".join(f"{c} {v['f1']:.3f}" for c, v in u["ours"]["per_class"].items())
+    return (f"{head}: macro-F1 ours {f1['ours']:.3f} majority {f1['majority']:.3f} bow-logreg {f1['bow_logreg']:.3f}; "
+            f"accuracy ours {u['ours']['accuracy']:.3f} bow-logreg {u['bow_logreg']['accuracy']:.3f}; ours per class {per}")
+
+
+def selector_unseen_line(u: dict) -> str:
+    head = (f"word selector on unseen words (in no training or validation text): {u['words']} words, "
+            f"{u['distinct']} distinct, {u['positives']} representative")
+    if not u["words"]:
+        return head
+    o, p = u["ours"], u["word_prior"]
+    return (f"{head}: F1 {o['f1']:.3f} AP {o['average_precision']:.3f} (recall {o['recall']:.3f}); "
+            f"word-prior baseline F1 {p['f1']:.3f} AP {p['average_precision']:.3f} (recall {p['recall']:.3f})")
+
+
 def eval_classifier_command(cfg: dict) -> None:
     from .evaluate import evaluate_classifier, evaluate_word_selector
 
@@ -172,6 +193,7 @@ def eval_classifier_command(cfg: dict) -> None:
     b = r["baselines"]
     print(f"baselines on the same words: majority ({r['majority_label']}) macro-F1 {b['majority']['macro_f1']:.3f}; "
           f"bow-logreg (window {r['paper_window']}) macro-F1 {b['bow_logreg']['macro_f1']:.3f}")
+    print(unseen_line(r["unseen"]))
     if r["ablation"]:
         print("ablation (macro-F1):")
         print(_ablation_table(r["ablation"], r["paper_window"]))
@@ -182,6 +204,8 @@ def eval_classifier_command(cfg: dict) -> None:
                  if "word_prior" in ws else "")
         print(f"word selector {ws['model']} ({ws['texts']} texts, prevalence {o['prevalence']:.3f}): "
               f"F1 {o['f1']:.3f} AP {o['average_precision']:.3f} at threshold {o['threshold']:.2f}{extra}")
+        if "unseen" in ws:
+            print(selector_unseen_line(ws["unseen"]))
     if cfg["out"]:
         with artifact_writer(cfg["out"], "eval_classifier", inputs={"model": cfg["model"], "corpus": cfg["corpus"]},
                              config=cfg, overwrite=bool(cfg["overwrite"])) as w:

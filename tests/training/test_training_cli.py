@@ -99,3 +99,45 @@ def test_ablation_over_seeds(work, tiny_corpus):
     frozen = [row for row in r["ablation"] if row["mode"] == "frozen"]
     assert all(row["seeds"] == 2 and row["window_sd"] >= 0 for row in frozen)
     assert frozen[0]["source"] == "this model" and frozen[0]["train_s"] > 0  # its second seed was trained
+
+
+NEW_WORDS = {"big": "colossal", "round": "spherical", "box": "crate"}  # words the tiny corpus never has
+
+
+def test_eval_reports_words_never_seen_in_training(work, corpus_writer, tmp_path, capsys):
+    from dataclasses import replace
+
+    from tgt_dataset.artifacts import artifact_writer
+    from tgt_dataset.corpus import write_corpus
+    from tests.training.conftest import make_corpus_data
+
+    data = make_corpus_data(n_videos=3, seed=7)
+    segs = [replace(s, words=tuple(replace(w, text=NEW_WORDS.get(w.text, w.text)) for w in s.words))
+            for s in data.segments]
+    gestures = [replace(g, words=tuple(NEW_WORDS.get(w, w) for w in g.words)) for g in data.gestures]
+    with artifact_writer(tmp_path / "new_words", "test_corpus") as w:
+        write_corpus(w, replace(data, segments=segs, gestures=gestures))
+    n_new = sum(w.text in NEW_WORDS.values() for s in segs for w in s.words)
+    n_remark = sum(w in NEW_WORDS.values() for g in gestures for w in g.words)
+    distinct = len({w.text for s in segs for w in s.words} & set(NEW_WORDS.values()))
+    assert n_new >= 3 and n_remark > 0 and distinct >= 2
+    run(["eval", "classifier", f"work={work}", f"corpus={tmp_path / 'new_words'}", "ablation=false",
+         f"out={tmp_path / 'eval'}", "progress=false"])
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert re.fullmatch(r"macro-F1 \d\.\d{3} majority \d\.\d{3} bow-logreg \d\.\d{3}", lines[-1]), lines[-1]
+    unseen = [l for l in lines if l.startswith("unseen words")]
+    assert len(unseen) == 1 and f": {n_new} labelled words, {distinct} distinct: macro-F1 ours " in unseen[0], unseen
+    assert re.search(r"bow-logreg \d\.\d{3}; accuracy ours", unseen[0])
+    sel = [l for l in lines if l.startswith("word selector on unseen words")]
+    assert len(sel) == 1 and f"{n_new} words, {distinct} distinct, {n_remark} representative: F1 " in sel[0], sel
+    assert "word-prior baseline F1" in sel[0]
+    report = json.loads((tmp_path / "eval" / "report.json").read_text())
+    u = report["unseen"]
+    assert u["words"] == n_new and u["ours"]["n_words"] == u["bow_logreg"]["n_words"] == n_new
+    assert set(u["examples"]) <= set(NEW_WORDS.values()) and len(u["examples"]) == distinct
+    assert report["ours"]["window"]["n_words"] > n_new  # the overall figures keep every word
+    # on the training corpus itself (test split) every word was seen
+    run(["eval", "classifier", f"work={work}", f"corpus={tmp_path / 'new_words'}", f"train_corpus={tmp_path / 'new_words'}",
+         "ablation=false", "out=null", "word_selector=null", "progress=false"])
+    assert any(l.startswith("unseen words (in no training or validation text): 0 labelled words")
+               for l in capsys.readouterr().out.splitlines())

@@ -93,13 +93,19 @@ class SynthConfig:
     voice: str = "en-us"
     video: bool = False
     video_scale: float = 0.5
+    # concept words: all = the core synonyms (the corpus of before the lexicon split); train | heldout = one
+    # half of the rich lexicon (lexicon_words.json); full = both halves
+    lexicon: str = "all"
     motion: MotionConfig = field(default_factory=MotionConfig)
     camera: CameraConfig = field(default_factory=CameraConfig)
     detector: DetectorConfig = field(default_factory=DetectorConfig)
     crowd: CrowdConfig = field(default_factory=CrowdConfig)
 
     def to_json(self) -> dict:
-        return asdict(self)
+        d = asdict(self)
+        if d["lexicon"] == "all":  # the default leaves the recorded config (and so the bytes) as before
+            del d["lexicon"]
+        return d
 
 
 def _build(cls, values: dict, where: str):
@@ -143,6 +149,10 @@ def make_config(**values) -> SynthConfig:
     lo, hi = cfg.sentences_per_clip
     if not 1 <= lo <= hi:
         raise TgtError(f"synth config: sentences_per_clip must be [min, max] with 1 <= min <= max, got {[lo, hi]}")
+    from .lexicon import LEXICONS
+
+    if cfg.lexicon not in LEXICONS:
+        raise TgtError(f"synth config: lexicon must be one of {', '.join(LEXICONS)}, got {cfg.lexicon!r}")
     if cfg.fps != 25.0:
         raise TgtError("synth config: fps must be 25 (the TED videos' rate the formats assume)")
     a, b = cfg.crowd.assignments

@@ -7,6 +7,11 @@ that says what a speaker tends to do with it:
      representative words (the TED Gesture-Type `remark`)
 
 The tokens are what the TTS speaks (capitals and punctuation included); word timings come back one per token.
+
+`lexicon` picks the concept words: `all` (the default) the core synonyms with the original clause patterns (the
+random draws, and so the corpora, are those of before the lexicon split); `train`, `heldout` or `full` a half
+(or all) of the rich lexicon, with inflected forms ("bigger", "the biggest", "rose", "are spinning", "circles")
+and phrase variants ("to the west", "in unison"). Ordinary words are the same in every lexicon.
 """
 
 from __future__ import annotations
@@ -82,8 +87,76 @@ def _syn(rng, concept: L.Concept) -> str:
     return _pick(rng, concept.synonyms)
 
 
-def concept_clause(rng, concept: L.Concept) -> list[Chunk]:
+def _an(word: str) -> str:
+    return "an" if word[0] in "aeiou" else "a"
+
+
+def _form(rng, lemma: L.Lemma, weights: dict[str, float]) -> L.Phrase:
+    """One of the lemma's forms, drawn with `weights` among those it has (the base form when none)."""
+    names = [n for n in weights if lemma.form(n) is not None]
+    if not names:
+        return lemma.phrases[0]
+    p = np.array([weights[n] for n in names], float)
+    return lemma.form(names[int(rng.choice(len(names), p=p / p.sum()))])
+
+
+def rich_concept_clause(rng, concept: L.Concept, lemmas: tuple[L.Lemma, ...]) -> list[Chunk]:
+    """One clause mentioning `concept` with a word of `lemmas` (a lexicon half), as chunks; exactly one I chunk."""
+    lemma = _pick(rng, lemmas)
+    name, pos = concept.name, concept.pos
+    if concept.phrase_format:  # directions and self: a phrase variant after a lead
+        ph = _pick(rng, lemma.phrases)
+        if name == "self":
+            lead = Chunk(list(_pick(rng, (("I", "told"), ("it", "touched"), ("I", "asked")))), "C")
+        else:
+            verb = _pick(rng, L.MOTION_VERBS)
+            lead = Chunk((["it"] if verb.endswith("s") else _subject(rng)) + [verb], "C")
+        return [lead, Chunk(list(ph.tokens), "I", name, [ph.rep])]
+    if pos == "adj":
+        ph = _form(rng, lemma, {"base": 0.6, "comparative": 0.2, "superlative": 0.2})
+        w = ph.word
+        if name == "many":
+            i = Chunk(["so", w, _pick(rng, L.NOUNS_PL)] if w == "many" else [w, _pick(rng, L.NOUNS_PL)], "I",
+                      name, [1 if w == "many" else 0])
+            return [Chunk(_subject(rng) + ["met"], "C"), i]
+        if rng.random() < 0.5:  # predicative: "the problem was | enormous" / "| the biggest"
+            words = (["the", w] if ph.form == "superlative" else ["really", w] if rng.random() < 0.4 else [w])
+            return [Chunk(["the", _pick(rng, L.NOUNS), "was"], "C"), Chunk(words, "I", name, [-1])]
+        det = "the" if ph.form == "superlative" else _an(w)
+        lead = Chunk(_subject(rng) + [_pick(rng, L.VERBS_TR)], "C")
+        return [lead, Chunk([det, w, _pick(rng, L.NOUNS)], "I", name, [1])]
+    if pos == "noun":
+        ph = _form(rng, lemma, {"singular": 0.7, "plural": 0.3})
+        w = ph.word
+        if ph.form == "plural":
+            det = _pick(rng, ("the", "these", "two", "some"))
+        else:
+            det = _pick(rng, ("a", "the", "this", "one"))
+            det = _an(w) if det == "a" else det
+        if rng.random() < 0.6:
+            lead = Chunk(_subject(rng) + [_pick(rng, L.VERBS_TR)], "C")
+        else:
+            lead = Chunk(_pick(rng, (["it", "is", "like"], ["imagine"])), "F")
+        return [lead, Chunk([det, w], "I", name, [1])]
+    # verbs: the lead decides the form ("can | push", "| pushed", "are | pushing", "have | pushed")
+    r = rng.random()
+    aux, form = (([_pick(rng, L.AUX)], "base") if r < 0.4 else ([], "base") if r < 0.55 else ([], "past")
+                 if r < 0.8 else (["are"], "ing") if r < 0.92 else (["have"], "participle"))
+    ph = lemma.form(form) or lemma.form("base")
+    if concept.transitive:
+        lead = Chunk(_subject(rng) + aux, "C")
+        return [lead, Chunk([ph.word] + _np(rng), "I", name, [0])]
+    lead = Chunk(["the", _pick(rng, L.NOUNS_PL)] + aux, "C")
+    out = [lead, Chunk([ph.word], "I", name, [0])]
+    if rng.random() < 0.4:
+        out.append(Chunk(_toks(_pick(rng, L.TAILS)), "C"))
+    return out
+
+
+def concept_clause(rng, concept: L.Concept, lexicon: str = "all") -> list[Chunk]:
     """One clause mentioning `concept`, as chunks; exactly one I chunk."""
+    if lexicon != "all":
+        return rich_concept_clause(rng, concept, L.lexicon_lemmas(concept, lexicon))
     s = _syn(rng, concept)
     pos = concept.pos
     if concept.name == "self":
@@ -126,7 +199,7 @@ def concept_clause(rng, concept: L.Concept) -> list[Chunk]:
     return [Chunk(subj + [verb], "C"), Chunk([s], "I", concept.name, [0])]
 
 
-def sentence(rng, p_concept: float) -> list[Chunk]:
+def sentence(rng, p_concept: float, lexicon: str = "all") -> list[Chunk]:
     """One sentence as chunks; capitalised and punctuated."""
     if rng.random() < 0.1:
         chunks = [Chunk(_pick(rng, L.FILLER_SENTENCES).split(), "F")]
@@ -138,7 +211,7 @@ def sentence(rng, p_concept: float) -> list[Chunk]:
                 chunks.append(content_chunk(rng))
                 chunks[-1].tokens[-1] += ","
                 chunks.append(Chunk(["and"], "F"))
-            chunks += concept_clause(rng, concept)
+            chunks += concept_clause(rng, concept, lexicon)
         else:
             chunks.append(content_chunk(rng))
             if rng.random() < 0.4:
@@ -156,10 +229,10 @@ def sentence(rng, p_concept: float) -> list[Chunk]:
     return chunks
 
 
-def clip_chunks(rng, n_sentences: int, p_concept: float) -> list[Chunk]:
+def clip_chunks(rng, n_sentences: int, p_concept: float, lexicon: str = "all") -> list[Chunk]:
     out: list[Chunk] = []
     for _ in range(n_sentences):
-        out += sentence(rng, p_concept)
+        out += sentence(rng, p_concept, lexicon)
     for c in out:  # normalise negative rep indices
         c.rep = [i % len(c.tokens) for i in c.rep]
     return out

@@ -1,70 +1,147 @@
 """The synthetic corpus's lexicon: imagistic concepts (each with synonyms, a part of speech and a 3D motion form
 of the same name in `forms.py`) and the ordinary words the grammar fills sentences with.
 
-Concept synonyms and ordinary words are disjoint (a test checks it), so every occurrence of a concept synonym
-in the synthetic text is a concept mention and the ground truth has no hidden ambiguity.
+The concepts are data: `lexicon_words.json` (core synonyms, used by the default `lexicon=all`, and a rich
+lexicon of real English words with inflections, split once into a train and a held-out half for
+`lexicon=train|heldout`). Concept words and ordinary words are disjoint (a test checks it), so every occurrence
+of a concept word in the synthetic text is a concept mention and the ground truth has no hidden ambiguity.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 from dataclasses import dataclass
+from importlib import resources
+
+from ..errors import TgtError
+
+LEXICON_FILE = "lexicon_words.json"
+LEXICONS = ("all", "train", "heldout", "full")  # all: the core words (the default); full: train + heldout
+_FORMS = {"adj": 3, "noun": 2, "verb": 5}  # forms per entry; dir and self entries are phrase variants
+
+
+@dataclass(frozen=True)
+class Phrase:
+    """One way of saying a concept: its tokens and which of them is the representative (concept) word."""
+    tokens: tuple[str, ...]
+    rep: int
+    form: str = "base"  # adj: base|comparative|superlative; noun: singular|plural; verb: base|3sg|past|ing|participle
+
+    @property
+    def word(self) -> str:
+        return self.tokens[self.rep]
+
+
+@dataclass(frozen=True)
+class Lemma:
+    """A word of the rich lexicon with its inflections (or, for directions and self, its phrase variants)."""
+    lemma: str
+    phrases: tuple[Phrase, ...]
+
+    def forms(self) -> set[str]:
+        return {p.word for p in self.phrases}
+
+    def form(self, name: str) -> Phrase | None:
+        return next((p for p in self.phrases if p.form == name), None)
 
 
 @dataclass(frozen=True)
 class Concept:
     name: str  # also the name of its motion form
     pos: str  # adj | noun | verb | dir  (decides how the grammar uses it)
-    synonyms: tuple[str, ...]
+    synonyms: tuple[str, ...]  # the core words: lexicon=all (the default corpus) uses only these
     transitive: bool = False  # verbs: takes an object ("push the door") or not ("prices rise")
+    lemmas: tuple[Lemma, ...] = ()  # the rich lexicon (lexicon=train|heldout|full), in file order
+
+    @property
+    def phrase_format(self) -> bool:
+        return self.pos == "dir" or self.name == "self"
 
 
-def _c(name, pos, syn, transitive=False):
-    return Concept(name, pos, tuple(syn.split()), transitive)
+def _phrase(variant: str, where: str) -> Phrase:
+    toks = variant.split("_")
+    stars = [i for i, t in enumerate(toks) if t.startswith("*")]
+    if len(toks) > 1 and len(stars) != 1:
+        raise TgtError(f"{where}: phrase {variant!r} must mark exactly one word with '*'")
+    return Phrase(tuple(t.lstrip("*") for t in toks), stars[0] if stars else 0)
 
 
-CONCEPTS: tuple[Concept, ...] = (
-    _c("big", "adj", "big huge enormous massive giant vast"),
-    _c("small", "adj", "small tiny little miniature"),
-    _c("high", "adj", "high tall towering"),
-    _c("low", "adj", "low shallow"),
-    _c("long", "adj", "long wide lengthy"),
-    _c("many", "adj", "many countless numerous"),
-    _c("flat", "adj", "flat level even"),
-    _c("circle", "noun", "circle cycle ring loop"),
-    _c("wall", "noun", "wall barrier fence"),
-    _c("box", "noun", "box container package"),
-    _c("ball", "noun", "ball sphere globe"),
-    _c("line", "noun", "line row path"),
-    _c("wave", "noun", "wave ripple tide"),
-    _c("bridge", "noun", "bridge link"),
-    _c("explode", "verb", "explode burst erupt"),
-    _c("grow", "verb", "grow expand increase"),
-    _c("shrink", "verb", "shrink decrease contract"),
-    _c("rise", "verb", "rise climb soar"),
-    _c("fall", "verb", "fall drop collapse"),
-    _c("spin", "verb", "spin rotate turn"),
-    _c("separate", "verb", "separate divide split", transitive=True),
-    _c("connect", "verb", "connect join combine", transitive=True),
-    _c("push", "verb", "push shove press", transitive=True),
-    _c("pull", "verb", "pull drag draw", transitive=True),
-    _c("cut", "verb", "cut slice chop", transitive=True),
-    _c("open", "verb", "open unfold unlock", transitive=True),
-    _c("close", "verb", "close shut seal", transitive=True),
-    _c("hold", "verb", "hold grab grasp", transitive=True),
-    _c("give", "verb", "give offer hand", transitive=True),
-    _c("up", "dir", "up upward upwards"),
-    _c("down", "dir", "down downward downwards"),
-    _c("left", "dir", "left"),
-    _c("right", "dir", "right"),
-    _c("forward", "dir", "forward ahead onward"),
-    _c("back", "dir", "back backward behind"),
-    _c("around", "dir", "around everywhere"),
-    _c("together", "dir", "together"),
-    _c("apart", "dir", "apart"),
-    _c("self", "noun", "myself heart"),
-)
+def _lemma(entry: str, pos: str, phrase_format: bool, where: str) -> Lemma:
+    if not isinstance(entry, str) or not entry.split():
+        raise TgtError(f"{where}: a word entry must be a non-empty string, got {entry!r}")
+    parts = entry.split()
+    if phrase_format:
+        phrases = tuple(_phrase(v, where) for v in parts)
+        return Lemma(phrases[0].word, phrases)
+    names = {"adj": ("base", "comparative", "superlative"), "noun": ("singular", "plural"),
+             "verb": ("base", "3sg", "past", "ing", "participle")}[pos]
+    if len(parts) not in ((1, 3) if pos == "adj" else (_FORMS[pos],)):
+        raise TgtError(f"{where}: {pos} entry {entry!r} needs {' '.join(names)}"
+                       + (" (or the base alone)" if pos == "adj" else ""))
+    if parts[0] == "-":
+        raise TgtError(f"{where}: entry {entry!r} has no base form")
+    phrases = tuple(Phrase((w,), 0, names[i]) for i, w in enumerate(parts) if w != "-")
+    return Lemma(parts[0], phrases)
+
+
+def load_concepts(path=None) -> tuple[Concept, ...]:
+    """The concepts of the lexicon file (the packaged one by default), in file order."""
+    where = str(path) if path else f"tgt_dataset/synth/{LEXICON_FILE}"
+    try:
+        text = open(path, encoding="utf-8").read() if path else \
+            resources.files(__package__).joinpath(LEXICON_FILE).read_text(encoding="utf-8")
+        data = json.loads(text)
+    except (OSError, ValueError) as e:
+        raise TgtError(f"{where}: cannot read the lexicon ({e})") from None
+    out = []
+    for k, c in enumerate(data.get("concepts", []) if isinstance(data, dict) else []):
+        name = c.get("name") if isinstance(c, dict) else None
+        w = f"{where}: concept {name or k}"
+        if not name or c.get("pos") not in ("adj", "noun", "verb", "dir"):
+            raise TgtError(f"{w}: needs a name and a pos of adj, noun, verb or dir")
+        core = tuple(str(c.get("core", "")).split())
+        if not core:
+            raise TgtError(f"{w}: no core words")
+        fmt = c["pos"] == "dir" or name == "self"
+        lemmas = tuple(_lemma(e, c["pos"], fmt, w) for e in c.get("words", []))
+        if len(lemmas) < 2 or lemmas[0].lemma != name and name != "self":
+            raise TgtError(f"{w}: needs at least two word entries, the first one the concept's own word")
+        out.append(Concept(name, c["pos"], core, bool(c.get("transitive", False)), lemmas))
+    if not out:
+        raise TgtError(f"{where}: no concepts")
+    return tuple(out)
+
+
+def split_lemmas(concept: Concept) -> tuple[tuple[Lemma, ...], tuple[Lemma, ...]]:
+    """(train, heldout) halves of a concept's lemmas, fixed once: the first entry (the concept's own word) goes
+    to train; the others are ordered by a hash of concept and lemma and dealt alternately, heldout first, so
+    train gets ceil(n / 2) of the n lemmas. Inflections and phrase variants stay with their lemma."""
+    first, rest = concept.lemmas[0], concept.lemmas[1:]
+    order = sorted(rest, key=lambda l: hashlib.sha256(f"{concept.name}:{l.lemma}".encode()).hexdigest())
+    return (first,) + tuple(order[1::2]), tuple(order[0::2])
+
+
+def lexicon_lemmas(concept: Concept, lexicon: str) -> tuple[Lemma, ...]:
+    """The lemmas a corpus made with `lexicon` uses for concept (train | heldout | full)."""
+    if lexicon not in LEXICONS or lexicon == "all":
+        raise TgtError(f"lexicon={lexicon!r} has no lemma list; expected train, heldout or full")
+    train, heldout = split_lemmas(concept)
+    return train if lexicon == "train" else heldout if lexicon == "heldout" else concept.lemmas
+
+
+def concept_words(lexicon: str = "all") -> dict[str, set[str]]:
+    """Concept name -> the (lower-cased) representative words a corpus made with `lexicon` can contain."""
+    if lexicon == "all":
+        return {c.name: set(c.synonyms) for c in CONCEPTS}
+    return {c.name: set().union(*(l.forms() for l in lexicon_lemmas(c, lexicon))) for c in CONCEPTS}
+
+
+CONCEPTS: tuple[Concept, ...] = load_concepts()
 CONCEPT_BY_NAME = {c.name: c for c in CONCEPTS}
+# every word that can represent a concept in any lexicon (core words and all forms of the rich lexicon)
 SYNONYM_TO_CONCEPT = {s: c.name for c in CONCEPTS for s in c.synonyms}
+SYNONYM_TO_CONCEPT.update({f: c.name for c in CONCEPTS for l in c.lemmas for f in l.forms()})
 
 
 def _w(s: str) -> tuple[str, ...]:
