@@ -2,7 +2,12 @@
 
 Windows of `window` frames of canonical root-relative 3D poses (13 joints × 3, z-scored with corpus
 statistics) go through a 1D-convolutional encoder to a latent vector; FGD is the Fréchet distance between the
-Gaussians of the latent vectors of two sets of motions."""
+Gaussians of the latent vectors of two sets of motions.
+
+A coordinate that does not move in the training motion (sd under CONSTANT_SD_M: the root, and on a synthetic
+skeleton the hips' height) is left out (its z-score is 0): its scale would be the 0.1 mm epsilon, so a 2 mm
+offset there would count as 20 sd and decide the distance, and the encoder never learned anything from it
+(docs/evaluation.md, "Constant coordinates")."""
 
 from __future__ import annotations
 
@@ -20,6 +25,8 @@ from tgt_dataset.errors import TgtError
 from .metrics import frechet_distance, gaussian_of
 
 log = logging.getLogger(__name__)
+
+CONSTANT_SD_M = 1e-3  # a coordinate whose sd over the training windows is under 1 mm holds no motion
 
 
 @dataclass(frozen=True)
@@ -76,12 +83,18 @@ class FGDModel:
     def __init__(self, net: MotionAutoencoder, mean: np.ndarray, std: np.ndarray, cfg: FGDConfig):
         self.net, self.mean, self.std, self.cfg = net.eval(), mean, std, cfg
 
+    def constant_features(self) -> np.ndarray:
+        """Indices (joint * 3 + axis) of the coordinates left out: constant in the training motion."""
+        return np.flatnonzero(self.std < CONSTANT_SD_M)
+
     def features(self, motions: list[np.ndarray]) -> np.ndarray:
         w = [windows(m, self.cfg.window, self.cfg.stride) for m in motions]
         w = np.concatenate([x for x in w if len(x)] or [np.zeros((0, self.cfg.window, len(self.mean)))])
         if len(w) == 0:
             raise TgtError(f"no motion is at least {self.cfg.window} frames long: cannot compute FGD")
-        x = torch.from_numpy(((w - self.mean) / self.std).astype(np.float32))
+        z = (w - self.mean) / self.std
+        z[..., self.constant_features()] = 0.0
+        x = torch.from_numpy(z.astype(np.float32))
         with torch.no_grad():
             return self.net.encode(x).numpy()
 

@@ -67,6 +67,13 @@ def _has_split(corpus_dir, split: str) -> bool:
     return bool((c.segments_df["split"] == split).any())
 
 
+def coordinate_name(index: int) -> str:
+    """Feature index joint * 3 + axis -> 'l_hip.y'."""
+    from tgt_dataset.skeletons import CANONICAL
+
+    return f"{CANONICAL.joint_names[index // 3]}.{'xyz'[index % 3]}"
+
+
 def segment_speech(audio_dir, seg):
     """The clip's own speech: its video's WAV cut to the clip, words shifted to clip time."""
     import soundfile as sf
@@ -251,7 +258,8 @@ def eval_motion_command(cfg: dict) -> None:
     if fgd is not None:
         st = read_stage(cfg["fgd_ae"])
         fgd_prov = {"path": str(cfg["fgd_ae"]), "sha256": sha256_input(cfg["fgd_ae"]), "git_commit": st["git_commit"],
-                    "trained_on": st["inputs"].get("corpus", {}), "config": asdict(fgd.cfg)}
+                    "trained_on": st["inputs"].get("corpus", {}), "config": asdict(fgd.cfg),
+                    "constant_coordinates_left_out": [coordinate_name(i) for i in fgd.constant_features()]}
     with artifact_writer(cfg["out"], "eval_motion", inputs={k: cfg.get(k) for k in
                          ("corpus", "libraries", "classifier", "word_selector", "fgd_ae")},
                          config=cfg, overwrite=cfg["overwrite"]) as w:
@@ -309,6 +317,9 @@ def report_table(results: dict, fgd_prov, spread: dict | None = None) -> str:
     if fgd_prov:
         lines.append(f"FGD autoencoder: {fgd_prov['path']} (sha256 {fgd_prov['sha256'][:12]}, git "
                      f"{fgd_prov['git_commit'][:10]})")
+        if fgd_prov.get("constant_coordinates_left_out"):
+            lines.append("FGD leaves out the coordinates that do not move in its training motion: "
+                         + ", ".join(fgd_prov["constant_coordinates_left_out"]))
     return "\n".join(lines)
 
 

@@ -97,3 +97,25 @@ def test_on_body_keeps_the_arms_and_drops_the_torso():
     np.testing.assert_allclose(out[:, CANONICAL.index("neck")], np.broadcast_to(body[CANONICAL.index("neck")], (6, 3)))
     np.testing.assert_allclose(out[:, wr] - out[:, sh], m[:, wr] - m[:, sh])
     np.testing.assert_allclose(out[:, el] - out[:, sh], m[:, el] - m[:, sh])
+
+
+def test_fgd_ignores_a_coordinate_that_never_moves_in_its_training_motion():
+    """A coordinate that is constant in the training motion (the root; a synthetic skeleton's hip height) has a
+    z-score scale of 0.1 mm: a 2 mm offset there was 20 sd and decided FGD. It carries no motion to compare."""
+    rng = np.random.default_rng(1)
+    t = np.arange(200)[:, None, None] / 25
+    moving = [still(200) + 0.1 * np.sin(2 * np.pi * f * t + rng.uniform(0, 6, size=(1, 13, 3)))
+              for f in rng.uniform(0.3, 1.0, 12)]
+    for m in moving:
+        m[:, 0] = 0.0       # root
+        m[:, 11, 1] = 0.0   # one hip's height
+    model, _ = train_autoencoder(moving[:8], FGDConfig(epochs=3, channels=16, latent=8), progress=False)
+    assert model.constant_features().tolist() == [0, 1, 2, 34]
+    shifted = [m.copy() for m in moving[8:]]
+    for m in shifted:
+        m[:, 11, 1] += 0.002  # 2 mm
+    assert model.fgd(moving[:8], shifted) == pytest.approx(model.fgd(moving[:8], moving[8:]), rel=1e-6)
+    bent = [m.copy() for m in moving[8:]]
+    for m in bent:
+        m[:, 9] += 0.2  # a moving joint 20 cm (2 sd) off still counts
+    assert model.fgd(moving[:8], bent) > 1.2 * model.fgd(moving[:8], moving[8:])
