@@ -31,4 +31,8 @@ truth: null                    # optional corpus with the true 3D of the same se
 truth_stream: 3d               # its 3D stream
 batch_size: 4096               # poses per network call
 xy_from_2d: null               # null: as the lifter was trained; true/false overrides (x, y of seen joints from the 2D)
-threads: 0                     # torch CPU threads; 0 = torch's default (one per core). 1 is faster on a busy machine
+threads: 0                     # torch CPU threads; 0 = torch's default (one per core) with workers=1, one per
+                               # worker process otherwise (the videos are the parallelism). 1 is faster on a busy machine
+executor: local                # local (this process, or a pool of `workers`) | ray (docs/executor.md): each video a task
+ray_address: null              # with executor=ray: join this running cluster (ray start --head) instead of a local one
+gpus_per_task: 0.0             # with executor=ray on a cluster with GPUs: each task's share of one (e.g. 0.25); 0 = CPU

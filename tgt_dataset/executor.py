@@ -103,12 +103,15 @@ def check_executor(executor: str, ray_address: str | None = None) -> None:
 def iter_videos(fn: Callable, items: Iterable, workers: int = 1, desc: str = "videos",
                 mp_context: str | None = None, *, executor: str = "local", ray_address: str | None = None,
                 count: Callable | None = None, crashed: Callable | None = None,
-                retries: int = RAY_RETRIES) -> Iterator:
+                retries: int = RAY_RETRIES, gpus: float = 0.0) -> Iterator:
     """Yield fn(item) for each item, in order, as results become available (progress on stderr).
 
     executor="local": workers <= 1 runs in this process (easiest to debug, no pickling); more starts a process
     pool (`mp_context` "spawn" for work that must not fork, e.g. a process-global C engine).
     executor="ray": every item is a Ray task (see the module doc; `workers` sizes a local instance).
+    gpus > 0 (Ray only): where the cluster has GPUs, each task asks for that share of one (Ray then runs it on
+    a GPU node and shows it that GPU); on a cluster without GPUs the tasks run on CPUs as before. The local
+    pool ignores it (a worker uses the GPU its process sees).
     An exception raised by fn propagates at the item it belongs to; pending and running items are stopped."""
     check_executor(executor, ray_address)
     items = list(items)
@@ -116,7 +119,7 @@ def iter_videos(fn: Callable, items: Iterable, workers: int = 1, desc: str = "vi
     try:
         if executor == "ray":
             if items:
-                yield from _iter_ray(fn, items, workers, ray_address, progress, crashed, retries)
+                yield from _iter_ray(fn, items, workers, ray_address, progress, crashed, retries, gpus)
             return
         if workers <= 1 or len(items) < 2:
             for item in items:
@@ -168,7 +171,7 @@ def _call(fn, item, cwd: str):
     return fn(item)
 
 
-def _start_ray(ray, workers: int, ray_address: str | None) -> bool:
+def _start_ray(ray, workers: int, ray_address: str | None, gpus: float = 0.0) -> bool:
     """Connect to (or start) Ray; True when this call started it and must stop it. ray.init installs its own
     SIGTERM handler in the driver: the CLI's (SIGTERM -> Terminated) is put back."""
     if ray.is_initialized():
@@ -181,7 +184,8 @@ def _start_ray(ray, workers: int, ray_address: str | None) -> bool:
         else:
             # the workers import what this process imports (a test module, a checkout not installed)
             path = os.pathsep.join(p for p in [os.getcwd(), *sys.path] if p and os.path.isdir(p))
-            ray.init(num_cpus=max(1, int(workers)), num_gpus=0, include_dashboard=False,
+            # GPUs only when the tasks may use them (Ray detects them); else none, so nothing probes for them
+            ray.init(num_cpus=max(1, int(workers)), num_gpus=None if gpus > 0 else 0, include_dashboard=False,
                      object_store_memory=RAY_OBJECT_STORE_BYTES, logging_level=logging.WARNING,
                      runtime_env={"env_vars": {"PYTHONPATH": path}})
     except (ConnectionError, RuntimeError, ValueError, TimeoutError) as e:
@@ -202,14 +206,24 @@ def _cluster_cpus(ray) -> int:
         return 1
 
 
-def _iter_ray(fn, items: list, workers: int, ray_address: str | None, progress: _Progress, crashed, retries: int):
+def _cluster_gpus(ray) -> float:
+    try:
+        return float(ray.cluster_resources().get("GPU", 0))
+    except Exception:
+        return 0.0
+
+
+def _iter_ray(fn, items: list, workers: int, ray_address: str | None, progress: _Progress, crashed, retries: int,
+              gpus: float = 0.0):
     ray = _import_ray()
     from ray.exceptions import RayError, RayTaskError, TaskCancelledError
 
-    started = _start_ray(ray, workers, ray_address)
+    started = _start_ray(ray, workers, ray_address, gpus)
     pending: deque = deque()
     try:
-        task = ray.remote(_call).options(num_cpus=1, max_retries=int(retries), retry_exceptions=False)
+        share = float(gpus) if gpus > 0 and _cluster_gpus(ray) > 0 else 0.0
+        task = ray.remote(_call).options(num_cpus=1, num_gpus=share, max_retries=int(retries),
+                                         retry_exceptions=False)
         fn_ref = ray.put(fn)  # once, not once a task
         window = 2 * _cluster_cpus(ray)  # tasks in flight: the cluster stays busy, the driver's memory bounded
         log.debug("mapping %d items over Ray (%d CPUs, %d in flight)", len(items), window // 2, window)

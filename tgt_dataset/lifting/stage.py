@@ -5,15 +5,16 @@ from __future__ import annotations
 
 import logging
 import time
+from contextlib import closing
 from dataclasses import fields
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-from tqdm import tqdm
 
 from tgt_dataset.artifacts import artifact_writer, check_can_write
-from tgt_dataset.corpus import CorpusData, read_corpus, write_corpus
+from tgt_dataset.corpus import gestures_frame, read_corpus, segments_frame, words_frame
 from tgt_dataset.errors import TgtError
 from tgt_dataset.records import PoseSequence
 
@@ -21,8 +22,7 @@ from .augment import Augment
 from .cameras import CameraRanges, known_fields
 from .data import Noise, complete_canonical, read_motion_corpus, split_clips
 from .evaluate import EvalResult, evaluate_lifter, format_table, read_eval_motion
-from .export import kinect_csv
-from .lift import LiftParams, canonical_2d, lift_clip
+from .lift import LiftParams
 from .metrics import mean_acceleration, mean_jerk, mpjpe, mpjve, p_mpjpe
 from .model import Lifter, flops_per_frame, n_parameters
 from .temporal import NO_TEMPORAL_NOISE, TemporalNoise, TemporalParams, train_temporal
@@ -30,7 +30,7 @@ from .train import TrainParams, plot_history, train_lifter
 
 log = logging.getLogger(__name__)
 from tgt_dataset.config import check_options  # noqa: E402
-INPUT_STREAM_KEPT_AS = "3d_input"  # a 3D stream already in the corpus is kept under this name
+from .per_video import INPUT_STREAM_KEPT_AS  # noqa: E402,F401  (a 3D stream already in the corpus)
 
 
 def _check_keys(cfg: dict, command: str, keys: set[str]) -> None:
@@ -149,7 +149,7 @@ def train_lifter_command(cfg: dict) -> None:
 
 # -- lift ---------------------------------------------------------------------------------------------------
 LIFT_KEYS = {"corpus", "lifter", "out", "stream", "kinect", "kinect_depth_m", "threads", "xy_from_2d", "truth",
-             "truth_stream"} | \
+             "truth_stream", "executor", "ray_address", "gpus_per_task"} | \
     {f.name for f in fields(LiftParams)}
 
 
@@ -233,52 +233,98 @@ def load_lifter(lifter_dir: Path, device: str = "auto", xy_from_2d: bool | None 
 def run_lift(corpus_dir: Path, lifter_dir: Path, out: Path, params: LiftParams, stream: str = "2d",
              kinect: bool = True, kinect_depth_m: float = 2.5, device: str = "auto", config: dict | None = None,
              overwrite: bool = False, progress: bool = True, xy_from_2d: bool | None = None,
-             truth_dir: Path | None = None, truth_stream: str = "3d") -> pd.DataFrame:
+             truth_dir: Path | None = None, truth_stream: str = "3d", *, workers: int = 1,
+             executor: str = "local", ray_address: str | None = None, threads: int = 0,
+             gpus_per_task: float = 0.0) -> pd.DataFrame:
     """Lift every segment's 2D stream; write a corpus with "3d" added, report.parquet and Kinect CSVs. The
     report scores each segment against its true 3D where there is one: the corpus's own "3d" stream, or
-    `truth_dir`'s `truth_stream` for the same segment id (e.g. the synthetic corpus's ground truth)."""
+    `truth_dir`'s `truth_stream` for the same segment id (e.g. the synthetic corpus's ground truth).
+
+    The videos are the unit of work (`per_video.lift_video`), mapped by the executor: `executor=local` (this
+    process, or a pool of `workers`), or `ray` (docs/executor.md; `ray_address` joins a cluster). The bytes
+    written do not depend on the executor or the number of workers. `gpus_per_task` > 0: on a Ray cluster
+    with GPUs each task asks for that share of one (and its worker lifts on it); without GPUs, the CPU."""
+    from tgt_dataset.executor import check_executor, iter_videos
+
+    from .per_video import LiftSettings, lift_video
+
+    check_executor(executor, ray_address)
     check_can_write(out, overwrite)
     corpus = read_corpus(corpus_dir)
     truth_corpus = read_corpus(truth_dir) if truth_dir else None
-    truth_ids = {sg.id for sg in truth_corpus.segments()} if truth_corpus is not None else set()
-    lifter = load_lifter(lifter_dir, device, xy_from_2d)
-    data = corpus.load()
-    rows = []
-    kinect_files: dict[str, str] = {}
-    for seg in tqdm(data.segments, desc="lift", unit="segment", disable=not progress):
-        streams = data.poses.get(seg.id, {})
-        if stream not in streams:
-            continue
-        seq = streams[stream]
-        if seq.dims != 2:
-            raise TgtError(f"{corpus.path}: segment {seg.id!r} stream {stream!r} is {seq.dims}D, expected 2D")
-        uv, conf = canonical_2d(seq.positions, seq.confidence, seq.skeleton)
-        res = lift_clip(lifter, uv, conf, params, fps=seq.fps)
-        truth = streams.pop("3d", None)
-        if truth is not None:
-            streams[INPUT_STREAM_KEPT_AS] = truth
-        if truth_corpus is not None and seg.id in truth_ids and truth_corpus.has_poses(seg.id) \
-                and truth_stream in truth_corpus.streams(seg.id):
-            truth = truth_corpus.pose(seg.id, truth_stream)
-        lifted = PoseSequence(res.positions, seq.fps, "canonical", "root_rel_m", start=seq.start,
-                              confidence=res.confidence, filled=res.filled)
-        streams["3d"] = lifted
-        rows.append({"segment": seg.id, **res.report, **truth_scores(truth, lifted)})
-        if kinect:
-            kinect_files[seg.id] = kinect_csv(res.positions, res.filled, seq.fps, kinect_depth_m)
-    if not rows:
-        raise TgtError(f"{corpus.path}: no segment has a 2D pose stream {stream!r} to lift")
-    report = pd.DataFrame(rows)
+    load_lifter(lifter_dir, "cpu", xy_from_2d)  # a bad lifter folder fails here, before any worker starts
+    jobs = lift_jobs(corpus, truth_corpus)
     with artifact_writer(out, "lift", inputs={"corpus": corpus.path, "lifter": lifter_dir,
-                                            **({"truth": truth_corpus.path} if truth_corpus is not None else {})}, config=config or {},
-                         overwrite=overwrite) as w:
-        write_corpus(w, CorpusData(data.segments, data.poses, data.gestures, data.fps))
+                                            **({"truth": truth_corpus.path} if truth_corpus is not None else {})},
+                         config=config or {}, overwrite=overwrite) as w:
+        (w.path / "poses").mkdir()
+        if kinect:
+            (w.path / "kinect").mkdir()
+        settings = LiftSettings(corpus=str(corpus.path.resolve()), lifter=str(Path(lifter_dir).resolve()),
+                                out_dir=str(w.path), params=params, stream=stream, kinect=kinect,
+                                kinect_depth_m=kinect_depth_m, device=device, xy_from_2d=xy_from_2d,
+                                truth=str(truth_corpus.path.resolve()) if truth_corpus is not None else None,
+                                truth_stream=truth_stream, threads=threads)
+        rows, frames = {}, {}
+        # closing(): on an error the workers are stopped before the temporary folder is removed
+        with closing(iter_videos(partial(lift_video, settings=settings), jobs, workers, desc="lift",
+                                 mp_context=_pool_context(device), executor=executor, ray_address=ray_address,
+                                 count=_lifted_frames, gpus=gpus_per_task)) as it:
+            for r in it:
+                rows.update((row["segment"], row) for row in r.rows)
+                frames.update(r.frames)
+        if not rows:
+            raise TgtError(f"{corpus.path}: no segment has a 2D pose stream {stream!r} to lift")
+        report = pd.DataFrame([rows[sid] for sid in corpus.segment_ids if sid in rows])
+        segments = corpus.segments()
+        fps = dict(zip(corpus.segments_df["id"], corpus.segments_df["fps"]))
+        w.write_table("segments", segments_frame(segments, frames, fps))
+        w.write_table("words", words_frame(segments))
+        w.write_table("gestures", gestures_frame(corpus.gestures()))
+        w.counts.update(segments=len(segments), words=sum(len(s.words) for s in segments),
+                        gestures=int(len(corpus.gestures_df)), frames=int(sum(frames.values())))
         w.write_table("report", report)
-        for sid, text in kinect_files.items():
-            w.file(f"kinect/{sid}.csv").write_text(text)
         w.counts.update(lifted_segments=len(report), lifted_frames=int(report["frames"].sum()),
                         upper_body_segments=int(report["upper_body"].sum()))
     return report
+
+
+def _pool_context(device: str) -> str | None:
+    """fork (the pool starts in a fraction of a second) unless the workers may use CUDA, which a forked
+    process cannot initialise: then spawn (each worker imports torch afresh, seconds)."""
+    import torch
+
+    return "spawn" if str(device).lower() != "cpu" and torch.version.cuda else None
+
+
+def _lifted_frames(r) -> int:
+    return r.lifted_frames
+
+
+def lift_jobs(corpus, truth_corpus=None) -> list:
+    """One job per video (in the order of the videos' first segments) with its segments that have poses."""
+    from .per_video import LiftJob
+
+    truth_files = {}
+    if truth_corpus is not None:
+        tdf = truth_corpus.segments_df
+        truth_files = {sid: f for sid, f in zip(tdf["id"], tdf["pose_file"]) if f}
+    by_video: dict[str, list] = {}
+    df = corpus.segments_df
+    for sid, video, f in zip(df["id"], df["video"], df["pose_file"]):
+        if f:
+            by_video.setdefault(str(video), []).append((str(sid), str(f)))
+    return [LiftJob(video=v, segments=tuple(segs), truth_files=tuple(truth_files.get(s, "") for s, _ in segs))
+            for v, segs in by_video.items()]
+
+
+LIFT_RUN_KEYS = ("executor", "ray_address", "workers", "gpus_per_task")  # how it ran, not what it made
+
+
+def lift_run_config(cfg: dict) -> dict:
+    """The config recorded in `_stage.json`, without the keys that only say how the videos were run (the
+    artifact's bytes are the same whichever executor and however many workers made it)."""
+    return {k: v for k, v in cfg.items() if k not in LIFT_RUN_KEYS}
 
 
 def lift_command(cfg: dict) -> None:
@@ -287,9 +333,11 @@ def lift_command(cfg: dict) -> None:
     out = Path(cfg["out"])
     rep = run_lift(Path(cfg["corpus"]), Path(cfg["lifter"]), out, lift_params(cfg), stream=str(cfg["stream"]),
                    kinect=bool(cfg["kinect"]), kinect_depth_m=float(cfg["kinect_depth_m"]),
-                   device=str(cfg["device"]), config=cfg, overwrite=bool(cfg["overwrite"]),
+                   device=str(cfg["device"]), config=lift_run_config(cfg), overwrite=bool(cfg["overwrite"]),
                    xy_from_2d=cfg["xy_from_2d"], truth_dir=Path(cfg["truth"]) if cfg["truth"] else None,
-                   truth_stream=str(cfg["truth_stream"]))
+                   truth_stream=str(cfg["truth_stream"]), workers=int(cfg.get("workers") or 1),
+                   executor=str(cfg.get("executor") or "local"), ray_address=cfg.get("ray_address") or None,
+                   threads=int(cfg["threads"] or 0), gpus_per_task=float(cfg.get("gpus_per_task") or 0))
     reproj = rep["reprojection_px"].mean()
     line = truth_summary(rep)
     if line:

@@ -1,0 +1,189 @@
+"""The per-video work of `tgt lift`: one video's segments read, lifted and written, as a pure function the
+executor maps (`tgt_dataset/executor.py`: a local process pool or Ray tasks).
+
+`lift_video(job, settings=...)` reads the pose shards of one video's segments from the input corpus, lifts
+each segment's 2D stream (`lift.lift_clip`), and writes `poses/<segment>.npz` (every stream carried over, an
+existing "3d" kept as "3d_input", the lifted one as "3d") and `kinect/<segment>.csv` under `settings.out_dir`.
+Each file is written to a temporary name and renamed, so a worker killed mid-video leaves no half file and a
+retried task writes the same bytes again. It returns only small rows (the report's, the frame counts): the
+driver writes the tables. A video's segments are lifted with one network call per clip on the device the
+worker resolves (`device=auto`: CUDA where this worker sees a GPU, else the CPU).
+
+Memory: one video's shards at a time in a worker, one video's rows in flight per task; the driver holds the
+report rows only.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from tgt_dataset.artifacts import load_npz, save_npz
+from tgt_dataset.corpus import pose_arrays, pose_from_arrays
+from tgt_dataset.errors import TgtError
+from tgt_dataset.records import PoseSequence
+
+INPUT_STREAM_KEPT_AS = "3d_input"  # a 3D stream already in the corpus is kept under this name
+
+
+@dataclass(frozen=True)
+class LiftJob:
+    """One video: its segments (id, pose file relative to the corpus) and, per segment, the truth pose file
+    (relative to the truth corpus) or ""."""
+
+    video: str
+    segments: tuple[tuple[str, str], ...]
+    truth_files: tuple[str, ...] = ()
+
+    @property
+    def label(self) -> str:
+        return self.video
+
+
+@dataclass(frozen=True)
+class LiftSettings:
+    """What every video's lift depends on (pickled once for all tasks)."""
+
+    corpus: str
+    lifter: str
+    out_dir: str
+    params: object  # LiftParams
+    stream: str = "2d"
+    kinect: bool = True
+    kinect_depth_m: float = 2.5
+    device: str = "auto"
+    xy_from_2d: bool | None = None
+    truth: str | None = None
+    truth_stream: str = "3d"
+    threads: int = 0
+
+
+@dataclass
+class LiftVideoResult:
+    video: str
+    rows: list[dict] = field(default_factory=list)  # report rows of the segments lifted
+    frames: dict = field(default_factory=dict)  # segment -> frames of its first stream (the corpus count)
+    lifted_frames: int = 0
+    device: str = "cpu"
+
+
+_LIFTERS: dict = {}  # (folder, mtime, device, xy_from_2d) -> Lifter, one per worker process
+_REGISTERED: set = set()
+
+
+def _lifter(settings: LiftSettings):
+    from .stage import load_lifter
+
+    w = Path(settings.lifter) / "model.pt"
+    key = (os.path.abspath(settings.lifter), w.stat().st_mtime_ns if w.exists() else 0, settings.device,
+           settings.xy_from_2d)
+    if key not in _LIFTERS:
+        _LIFTERS.clear()
+        _LIFTERS[key] = load_lifter(Path(settings.lifter), settings.device, settings.xy_from_2d)
+    return _LIFTERS[key]
+
+
+def _register(corpus_dir: str) -> None:
+    """Skeletons the corpora define (BVH rigs of a truth stream), once per process."""
+    from tgt_dataset.ingest.skeleton_store import register_corpus_skeletons
+
+    if corpus_dir and corpus_dir not in _REGISTERED:
+        register_corpus_skeletons(corpus_dir)
+        _REGISTERED.add(corpus_dir)
+
+
+def _threads(settings: LiftSettings) -> None:
+    """torch threads: `threads` when given; in a pool or Ray worker one thread (the videos are the
+    parallelism; Ray sets OMP_NUM_THREADS=1 too), in this process torch's default."""
+    import torch
+
+    n = int(settings.threads or 0)
+    if n <= 0 and multiprocessing.parent_process() is not None:
+        n = 1
+    if n > 0 and torch.get_num_threads() != n:
+        torch.set_num_threads(n)
+
+
+def _atomic(path: Path) -> Path:
+    return path.parent / f".{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+
+
+def write_shard(path: Path, streams: dict[str, PoseSequence]) -> None:
+    """save_npz of the streams (corpus.write_corpus's bytes), through a temporary name."""
+    arrays = {}
+    for name, seq in streams.items():
+        arrays.update(pose_arrays(name, seq))
+    tmp = _atomic(path)
+    try:
+        save_npz(tmp, arrays)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _write_text(path: Path, text: str) -> None:
+    tmp = _atomic(path)
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _streams(corpus_dir: str, rel: str) -> dict[str, PoseSequence]:
+    path = Path(corpus_dir) / rel
+    arrays = load_npz(path)
+    return {s: pose_from_arrays(arrays, s, path) for s in sorted({k.split("__")[0] for k in arrays})}
+
+
+def lift_video(job: LiftJob, *, settings: LiftSettings) -> LiftVideoResult:
+    """Lift one video's segments and write their shards and Kinect CSVs (see the module doc)."""
+    from .export import kinect_csv
+    from .lift import canonical_2d, lift_clip
+    from .stage import truth_scores
+
+    _threads(settings)
+    _register(settings.corpus)
+    if settings.truth:
+        _register(settings.truth)
+    lifter = None
+    out = Path(settings.out_dir)
+    res_all = LiftVideoResult(job.video)
+    truth_files = job.truth_files or ("",) * len(job.segments)
+    for (sid, rel), truth_rel in zip(job.segments, truth_files):
+        streams = _streams(settings.corpus, rel)
+        seq = streams.get(settings.stream)
+        if seq is not None:
+            if seq.dims != 2:
+                raise TgtError(f"{settings.corpus}: segment {sid!r} stream {settings.stream!r} is {seq.dims}D, "
+                               "expected 2D")
+            if lifter is None:
+                lifter = _lifter(settings)
+                res_all.device = str(lifter.device)
+            uv, conf = canonical_2d(seq.positions, seq.confidence, seq.skeleton)
+            res = lift_clip(lifter, uv, conf, settings.params, fps=seq.fps)
+            truth = streams.pop("3d", None)
+            if truth is not None:
+                streams[INPUT_STREAM_KEPT_AS] = truth
+            if truth_rel:
+                t_streams = load_npz(Path(settings.truth) / truth_rel)
+                if f"{settings.truth_stream}__positions" in t_streams:
+                    truth = pose_from_arrays(t_streams, settings.truth_stream, Path(settings.truth) / truth_rel)
+            lifted = PoseSequence(res.positions, seq.fps, "canonical", "root_rel_m", start=seq.start,
+                                  confidence=res.confidence, filled=res.filled)
+            streams["3d"] = lifted
+            res_all.rows.append({"segment": sid, **res.report, **truth_scores(truth, lifted)})
+            res_all.lifted_frames += int(res.report["frames"])
+            if settings.kinect:
+                _write_text(out / "kinect" / f"{sid}.csv",
+                            kinect_csv(res.positions, res.filled, seq.fps, settings.kinect_depth_m))
+        res_all.frames[sid] = int(next(iter(streams.values())).n_frames)
+        write_shard(out / "poses" / f"{sid}.npz", streams)
+    return res_all
