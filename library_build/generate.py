@@ -145,20 +145,32 @@ def merge_short_runs(runs, words: list[WordTiming], duration: float, fps: float,
     return runs
 
 
+def _chain_matrix() -> np.ndarray:
+    """(J, J) 0/1: row a, column c is 1 when joint a's bone is on the chain from the root to joint c."""
+    a = np.zeros((CANONICAL.n_joints, CANONICAL.n_joints))
+    for c in range(CANONICAL.n_joints):
+        j = c
+        while CANONICAL.parents[j] >= 0:
+            a[j, c] = 1.0
+            j = CANONICAL.parents[j]
+    return a
+
+
+_BONE_CHILDREN = np.array([c for c, p in enumerate(CANONICAL.parents) if p >= 0])
+_BONE_PARENTS = np.array([CANONICAL.parents[c] for c in _BONE_CHILDREN])
+_CHAINS = _chain_matrix()
+
+
 def retarget(motion: np.ndarray, bone_lengths: np.ndarray) -> np.ndarray:
     """Keep every bone's direction, impose the target bone lengths (gestures come from different speakers;
-    one body makes merged gestures continuous)."""
+    one body makes merged gestures continuous). The root stays at the origin."""
     m = np.asarray(motion, np.float64)
-    out = np.zeros_like(m)
-    out[:, 0] = 0.0
-    for c, p in enumerate(CANONICAL.parents):
-        if p < 0:
-            continue
-        d = m[:, c] - m[:, p]
-        n = np.linalg.norm(d, axis=-1, keepdims=True)
-        d = np.where(n > 1e-9, d / np.maximum(n, 1e-9), 0.0)
-        out[:, c] = out[:, p] + d * bone_lengths[c]
-    return out
+    d = m[:, _BONE_CHILDREN] - m[:, _BONE_PARENTS]
+    n = np.linalg.norm(d, axis=-1, keepdims=True)
+    bones = np.zeros_like(m)
+    bones[:, _BONE_CHILDREN] = np.where(n > 1e-9, d / np.maximum(n, 1e-9), 0.0) * \
+        np.asarray(bone_lengths, np.float64)[_BONE_CHILDREN, None]
+    return np.swapaxes(np.swapaxes(bones, 1, 2) @ _CHAINS, 1, 2)  # each joint: the sum of the bones down to it
 
 
 def median_bone_lengths(motions: list[np.ndarray]) -> np.ndarray:
