@@ -13,12 +13,12 @@ import pandas as pd
 from tgt_dataset.artifacts import artifact_writer, check_can_write, read_stage, read_table
 from tgt_dataset.corpus import read_corpus, write_corpus
 from tgt_dataset.errors import InputError, TgtError
+from tgt_dataset.ingest.ted_gesture_type import release_dict, write_release
 from tgt_dataset.records import GESTURE_TYPES, GestureAnnotation
 
 from .aggregate import METHODS, aggregate, encode
 from .agreement import agreement_report
 from .consensus import ClipAnswers, ConsensusParams, build_consensus
-from .export_pickle import release_dict, write_release_pickle
 from .hit import ExportParams, export_batch
 from .judgements import JUDGEMENT_COLUMNS, find_attention_gold, import_results, read_attention_gold
 from .mturk import assignments, categorical_answers, read_batch, resolve_column
@@ -267,11 +267,7 @@ def _aggregate_gestures(cfg: dict, method: str, options: dict) -> None:
     for level, (item, worker, label, n_items) in result.observations.items():
         agreement[level] = agreement_report(item, worker, label, result.levels[level].labels, n_items,
                                             len(result.workers), GESTURE_TYPES, result.workers)
-    poses3d = {}
-    for s in data.segments:
-        seq = data.poses.get(s.id, {}).get("3d")
-        poses3d[s.id] = seq
-    release = release_dict(data.segments, crowd, poses3d)
+    release = release_dict(data.segments, crowd, lambda sid: data.poses.get(sid, {}).get("3d"))
     with artifact_writer(out, "annotate_aggregate", inputs={"annotations": cfg["annotations"], "corpus": corpus.path},
                          config=cfg, overwrite=bool(cfg["overwrite"])) as w:
         write_corpus(w, data)
@@ -281,7 +277,7 @@ def _aggregate_gestures(cfg: dict, method: str, options: dict) -> None:
             w.write_table("frame_labels", result.frames)
         w.write_json("agreement.json", agreement)
         w.write_json("workers_estimated.json", workers_estimated(result, method))
-        write_release_pickle(w.file("ted_gesture_type.pickle"), release)
+        write_release(w.file("ted_gesture_type.pickle"), release)
         w.counts.update(clips=len(clips), crowd_gestures=len(crowd), workers_used=len(result.workers),
                         unknown_clips=len(notes["unknown_clips"]))
     kappa = agreement["gesture"]["fleiss_kappa"]

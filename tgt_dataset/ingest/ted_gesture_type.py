@@ -1,4 +1,5 @@
-"""`source=ted_gesture_type`: the TED Gesture-Type release (algorithms.md §1.1).
+"""The TED Gesture-Type release (algorithms.md §1.1): its reader (`source=ted_gesture_type`) and its one writer
+(`release_dict` + `write_release`, used by `tgt annotate aggregate` and `tgt release`).
 
 One pickle holding a dict of 9 parallel lists: vid_id, gesture_id (`{vid}_{clip}_{gesture}`), gesture_type,
 start_frame_no, end_frame_no (video frames at 25 fps), text, remark (representative words, Imagistic only),
@@ -12,19 +13,25 @@ word_timestamp: per entry a list of `[word, start, end]` (or `{word, start, end}
 seconds in the video; integers throughout mean frames (/ 25); times that all fit in [0, clip length] while
 the clip starts later are clip-relative. A clip's words are the union over its entries (duplicates dropped).
 Without word times the clip's text is spread evenly over the clip (and the report says so).
+
+The writer: gesture ids `{vid}_{clipIdx}_{gestureIdx}` (a segment id of the form `{vid}_{n}` is kept as the clip
+id, else the clip index is the segment's rank in its video by start time), frames at 25 fps, the 3D resampled
+to 25 fps and turned into Kinect-25 (NaN where missing), word_timestamp the clip's words in video seconds.
 """
 
 from __future__ import annotations
 
+import pickle
 import re
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from tgt_dataset.errors import InputError
 from tgt_dataset.input_guard import excerpt
-from tgt_dataset.records import GestureAnnotation, GestureType, Segment, WordTiming
-from tgt_dataset.skeletons import kinect_to_canonical_axes
+from tgt_dataset.records import GestureAnnotation, GestureType, PoseSequence, Segment, WordTiming
+from tgt_dataset.skeletons import canonical_to_kinect, kinect_to_canonical_axes, to_canonical
 
 from .common import Clip, IngestParams, Job, streams_3d
 from .safe_pickle import safe_load
@@ -176,3 +183,76 @@ def _clip_words(raw, start: float, end: float, notes: list) -> list[WordTiming]:
             seen.add((t, a, b))
             out.append(WordTiming(t, a, b))
     return out
+
+
+# -- the writer ---------------------------------------------------------------------------------------------
+def clip_ids(segments: list[Segment]) -> dict[str, str]:
+    """segment id -> release clip id `{vid}_{clipIdx}`."""
+    out = {}
+    by_video: dict[str, list[Segment]] = {}
+    for s in segments:
+        by_video.setdefault(s.video, []).append(s)
+    for vid, segs in by_video.items():
+        for k, s in enumerate(sorted(segs, key=lambda s: (s.start, s.id))):
+            ok = re.fullmatch(re.escape(vid) + r"_\d+", s.id)
+            out[s.id] = s.id if ok else f"{vid}_{k}"
+    return out
+
+
+def resample(positions: np.ndarray, fps: float, fps_out: float) -> np.ndarray:
+    """Linear resampling in time of (T, J, D) positions (NaN stays NaN where a neighbour is NaN)."""
+    if abs(fps - fps_out) < 1e-9 or len(positions) < 2:
+        return positions
+    t_in = np.arange(len(positions)) / fps
+    t_out = np.arange(int(np.floor(t_in[-1] * fps_out + 1e-9)) + 1) / fps_out
+    idx = np.clip(np.searchsorted(t_in, t_out, side="right") - 1, 0, len(t_in) - 2)
+    w = ((t_out - t_in[idx]) * fps)[:, None, None]
+    return ((1 - w) * positions[idx] + w * positions[idx + 1]).astype(np.float32)
+
+
+def gesture_skeleton(seq: PoseSequence | None, g: GestureAnnotation) -> np.ndarray:
+    """The gesture's frames of a 3D stream as Kinect-25 at 25 fps (empty (0, 25, 3) without a 3D stream)."""
+    if seq is None or seq.dims != 3:
+        return np.zeros((0, 25, 3), np.float32)
+    pos = seq.positions if seq.skeleton == "canonical" else to_canonical(seq.positions, seq.skeleton)
+    pos = resample(pos, seq.fps, FPS)
+    a = max(0, int(round((g.start - seq.start) * FPS)))  # seq.start: the stream's start, seconds in the video
+    b = min(len(pos), int(round((g.end - seq.start) * FPS)))
+    return canonical_to_kinect(pos[a:b]).astype(np.float32) if b > a else np.zeros((0, 25, 3), np.float32)
+
+
+def release_dict(segments: list[Segment], gestures: list[GestureAnnotation],
+                 pose_of: Callable[[str], PoseSequence | None]) -> dict[str, list]:
+    """The nine parallel lists for `gestures`; pose_of(segment id) -> its 3D stream or None (loaded one
+    segment at a time)."""
+    seg_by_id = {s.id: s for s in segments}
+    cid = clip_ids(segments)
+    out: dict[str, list] = {k: [] for k in KEYS}
+    counter: dict[str, int] = {}
+    current: tuple[str | None, PoseSequence | None] = (None, None)
+    for g in sorted(gestures, key=lambda g: (g.segment, g.start)):
+        seg = seg_by_id[g.segment]
+        k = counter.get(g.segment, 0)
+        counter[g.segment] = k + 1
+        if current[0] != seg.id:
+            current = (seg.id, pose_of(seg.id))
+        out["vid_id"].append(seg.video)
+        out["gesture_id"].append(f"{cid[seg.id]}_{k}")
+        out["gesture_type"].append(g.type)
+        out["start_frame_no"].append(int(round(g.start * FPS)))
+        out["end_frame_no"].append(max(int(round(g.start * FPS)), int(round(g.end * FPS))))
+        out["text"].append(seg.text)
+        out["remark"].append(" ".join(g.words) if g.type == "Imagistic" else "")
+        out["word_timestamp"].append([[w.text, round(w.start, 3), round(w.end, 3)] for w in seg.words])
+        out["skeletons"].append(gesture_skeleton(current[1], g))
+    return out
+
+
+def write_release(path, data: dict[str, list]) -> Path:
+    """Pickle protocol 4 without memoisation, so the bytes depend only on the values."""
+    path = Path(path)
+    with open(path, "wb") as f:
+        pickler = pickle.Pickler(f, protocol=4)
+        pickler.fast = True
+        pickler.dump(data)
+    return path

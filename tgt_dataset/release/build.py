@@ -19,7 +19,7 @@ from ..corpus import Corpus, read_corpus
 from ..errors import TgtError
 from ..provenance import package_versions, sha256_file, sha256_input
 from ..records import GESTURE_TYPES
-from .ted_pickle import gesture_slice, to_ted_gesture_type, write_ted_gesture_type
+from ..ingest.ted_gesture_type import release_dict, write_release
 
 log = logging.getLogger(__name__)
 CHECKSUMS = "checksums.sha256"
@@ -40,6 +40,19 @@ def features():
         "agreement": hf.Value("float32"), "source": hf.Value("string"),
         "pose_3d": hf.Array3D(shape=(None, 13, 3), dtype="float32"),
     })
+
+
+def gesture_slice(pose, seg_start: float, start: float, end: float) -> np.ndarray:
+    """Frames of `pose` (which starts at the segment start) covering [start, end) in video seconds."""
+    a = int(round((start - seg_start) * pose.fps))
+    b = int(round((end - seg_start) * pose.fps))
+    a = min(max(a, 0), pose.n_frames)
+    return pose.positions[a:max(b, a + 1)]
+
+
+def _pose_or_none(corpus: Corpus, segment_id: str, stream: str):
+    return corpus.pose(segment_id, stream) if corpus.has_poses(segment_id) and stream in corpus.streams(segment_id) \
+        else None
 
 
 def gesture_rows(corpus: Corpus, stream: str = "3d") -> dict[str, list[dict]]:
@@ -146,7 +159,8 @@ def build_release(version: str, corpus_dir, out_root, artifacts: dict[str, Path 
             counts[split] = len(r)
         if not counts:
             raise TgtError(f"{corpus.path}: no gestures to release (annotate the corpus first)")
-        write_ted_gesture_type(tmp / "ted_gesture_type.pickle", to_ted_gesture_type(corpus))
+        write_release(tmp / "ted_gesture_type.pickle", release_dict(
+            corpus.segments(), corpus.gestures(), lambda sid: _pose_or_none(corpus, sid, "3d")))
         included = {"corpus": _copy_artifact(corpus.path, tmp / "artifacts" / "corpus")}
         for key, src in sorted(artifacts.items()):
             if src and Path(src).is_dir():
