@@ -79,4 +79,9 @@ augment:              # 3D variation of each training pose before projection
                         # detectors place "the neck" or "the hips" differently, which must not read as depth
   neck_back_m: 0.03     # neck, head and nose moved back by this first (synthetic necks sit 2 cm in front of the
                         # shoulders, Kinect and BVH rigs' 0-2 cm behind them; docs/lifting.md)
+  # the temporal model's windows only:
+  moving_arm_prob: 0.0  # each arm of a window replaced by a new moving arm (the synthetic speakers hold their hands
+                        # in front; real people also let them hang and swing)
+  rest_arm_share: 0.6   # ... of those, the share near the hanging rest pose, swinging as in a walk (the rest anywhere)
+  twist_deg: 0.0        # upper body turned against the hips about the vertical by up to this, oscillating (walking)
 threads: 0                     # torch CPU threads; 0 = torch's default (one per core). 1 is faster on a busy machine

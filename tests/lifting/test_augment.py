@@ -90,3 +90,48 @@ def test_free_arm_covers_hanging_to_overhead_with_the_same_bones():
     elev = np.degrees(np.arccos(-up[:, 1] / np.linalg.norm(up, axis=-1)))
     assert elev.min() < 20 and elev.max() > 150  # hanging ... overhead
     assert (up[:, 2] < 0).mean() > 0.1 and (up[:, 2] > 0).mean() > 0.5  # some behind the body, most in front
+
+
+def _seq_windows(b=6, t=40):
+    p = gesture_motion(t / 25.0 + 0.2, seed=7).astype(np.float64)[:t]
+    return np.repeat(p[None], b, axis=0)
+
+
+def test_moving_arms_keep_bone_lengths_move_smoothly_and_can_hang():
+    from tgt_dataset.lifting.augment import moving_arms
+
+    w = _seq_windows(200)
+    q = moving_arms(w, "l", np.random.default_rng(0), rest_share=1.0, fps=25.0)
+    for a, b in (("l_elbow", "l_shoulder"), ("l_wrist", "l_elbow")):
+        np.testing.assert_allclose(np.linalg.norm(q[:, :, J(a)] - q[:, :, J(b)], axis=-1),
+                                   np.linalg.norm(w[:, :, J(a)] - w[:, :, J(b)], axis=-1), atol=1e-9)
+    others = [j for j in range(13) if j not in (J("l_elbow"), J("l_wrist"))]
+    np.testing.assert_allclose(q[:, :, others], w[:, :, others])
+    # rest arms hang: the elbow below the shoulder and outside the body's midline, on the left side
+    assert (q[:, :, J("l_elbow"), 1] < q[:, :, J("l_shoulder"), 1]).all()
+    assert (q[:, :, J("l_elbow"), 0] > 0).all()
+    # they move (a swing), but smoothly: no frame-to-frame step above 0.15 m for a 25 fps window
+    step = np.linalg.norm(np.diff(q[:, :, J("l_wrist")], axis=1), axis=-1)
+    assert step.max() < 0.15 and np.ptp(q[:, :, J("l_wrist"), 2], axis=1).max() > 0.1
+    # free arms reach above the shoulder too; the right side mirrors outwards (-x)
+    f = moving_arms(w, "r", np.random.default_rng(1), rest_share=0.0, fps=25.0)
+    assert (f[:, :, J("r_wrist"), 1] > f[:, :, J("r_shoulder"), 1]).any()
+    r = moving_arms(w, "r", np.random.default_rng(2), rest_share=1.0, fps=25.0)
+    assert (r[:, :, J("r_elbow"), 0] < 0).all()
+
+
+def test_sequence_twist_turns_the_upper_body_about_the_vertical():
+    from dataclasses import replace
+
+    from tgt_dataset.lifting.augment import augment_sequences
+
+    w = _seq_windows(20)
+    q = augment_sequences(w, np.random.default_rng(0), replace(NO_AUGMENT, twist_deg=20.0), fps=25.0)
+    np.testing.assert_allclose(q[..., 1], w[..., 1])  # heights unchanged
+    np.testing.assert_allclose(np.linalg.norm(q[..., [0, 2]], axis=-1), np.linalg.norm(w[..., [0, 2]], axis=-1),
+                               atol=1e-9)  # a turn about the vertical through the pelvis (the origin)
+    ang = lambda p: np.arctan2(p[..., J("l_shoulder"), 2] - p[..., J("r_shoulder"), 2],  # noqa: E731
+                               p[..., J("l_shoulder"), 0] - p[..., J("r_shoulder"), 0])
+    turn = np.degrees(ang(q) - ang(w))
+    assert np.abs(turn).max() <= 20.0 + 1e-6 and turn.std(axis=1).max() > 0.5  # bounded, and it oscillates
+    np.testing.assert_allclose(augment_sequences(w, np.random.default_rng(0), NO_AUGMENT, fps=25.0), w)

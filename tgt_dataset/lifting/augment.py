@@ -39,18 +39,24 @@ class Augment:
     # detectors put "the neck" or "the hip" in different places, which must not read as depth
     neck_back_m: float = 0.03  # neck, head and nose moved back (-z) by this before anything else: the synthetic
     # speakers' neck sits 2 cm in front of their shoulders, real rigs' 0-2 cm behind them (see docs/lifting.md)
+    # sequences only (augment_sequences):
+    moving_arm_prob: float = 0.0  # each arm of a window replaced by a new moving arm (`moving_arms`): the
+    # synthetic speakers hold their hands in front, real people also let them hang and swing
+    rest_arm_share: float = 0.6  # ... of those, the share near the hanging rest pose (swinging as in a walk)
+    twist_deg: float = 0.0  # upper body turned about the vertical against the hips by up to this, oscillating
 
     @classmethod
     def from_dict(cls, d: dict | None) -> "Augment":
         d = known_fields(cls, d, "augment option")
         a = cls(**{k: float(v) for k, v in d.items()})
         if not (0 <= a.mirror_prob <= 1 and 0 <= a.arm_prob <= 1 and 0 <= a.free_arm_prob <= 1
-                and 0 <= a.bone_scale < 1 and 0 <= a.trunk_scale < 1 and 0 <= a.body_scale < 1):
+                and 0 <= a.bone_scale < 1 and 0 <= a.trunk_scale < 1 and 0 <= a.body_scale < 1
+                and 0 <= a.moving_arm_prob <= 1 and 0 <= a.rest_arm_share <= 1 and a.twist_deg >= 0):
             raise TgtError(f"augment: probabilities must be in [0, 1] and scales in [0, 1): {a}")
         return a
 
 
-NO_AUGMENT = Augment(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+NO_AUGMENT = Augment(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, moving_arm_prob=0.0, twist_deg=0.0)
 # How far each joint may move under `joint_offset_m` (1 = the full amount); the pelvis is the origin.
 OFFSET_WEIGHT = np.array([0.0 if n == "pelvis" else 0.3 if n.endswith(("elbow", "wrist")) else 1.0
                           for n in CANONICAL.joint_names])
@@ -169,11 +175,13 @@ def augment_poses(poses: np.ndarray, rng: np.random.Generator, aug: Augment) -> 
     return p
 
 
-def augment_sequences(windows: np.ndarray, rng: np.random.Generator, aug: Augment) -> np.ndarray:
+def augment_sequences(windows: np.ndarray, rng: np.random.Generator, aug: Augment, fps: float = 25.0
+                      ) -> np.ndarray:
     """Vary root-relative pose windows (B, T, 13, 3) with one draw per window, so each stays a plausible
     motion: mirror, body and bone proportions, a constant extra rotation of each arm about the shoulder
-    (and of the forearm about the elbow), lean, joint placement. `free_arm_prob` (a new static arm pose) is
-    not used: it would freeze the arm."""
+    (and of the forearm about the elbow), or a new moving arm (`moving_arm_prob`), an oscillating twist of
+    the upper body against the hips, lean, joint placement. `free_arm_prob` (a new static arm pose) is not
+    used: it would freeze the arm."""
     w = np.array(windows, dtype=np.float64, copy=True)
     b, t = w.shape[:2]
     if b == 0 or t == 0:
@@ -198,7 +206,10 @@ def augment_sequences(windows: np.ndarray, rng: np.random.Generator, aug: Augmen
         p = scale_bones(p, rep(f))
     p = p.reshape(b, t, CANONICAL.n_joints, 3)
     for side in ("l", "r"):
-        sel = np.flatnonzero(rng.random(b) < aug.arm_prob)
+        moving = rng.random(b) < aug.moving_arm_prob
+        if moving.any():
+            p[moving] = moving_arms(p[moving], side, rng, aug.rest_arm_share, fps)
+        sel = np.flatnonzero((rng.random(b) < aug.arm_prob) & ~moving)
         if not len(sel) or (aug.arm_deg <= 0 and aug.forearm_deg <= 0):
             continue
         sub = p[sel]
@@ -206,6 +217,8 @@ def augment_sequences(windows: np.ndarray, rng: np.random.Generator, aug: Augmen
                         _random_rotations(rng, len(sel), aug.arm_deg))
         _rotate_windows(sub, [J(f"{side}_wrist")], J(f"{side}_elbow"), _random_rotations(rng, len(sel), aug.forearm_deg))
         p[sel] = sub
+    if aug.twist_deg > 0:
+        _twist_windows(p, rng, aug.twist_deg, fps)
     if aug.lean_deg > 0:
         pitch = rotation_matrices(np.tile([1.0, 0.0, 0.0], (b, 1)), np.radians(rng.uniform(-1, 1, b) * aug.lean_deg))
         roll = rotation_matrices(np.tile([0.0, 0.0, 1.0], (b, 1)), np.radians(rng.uniform(-1, 1, b) * aug.lean_deg))
@@ -224,3 +237,69 @@ def _rotate_windows(w: np.ndarray, joints, pivot: int, rot: np.ndarray) -> None:
     b, t, n, _ = rel.shape
     w[:, :, joints] = np.matmul(rel.reshape(b, t * n, 3), rot.transpose(0, 2, 1)).reshape(b, t, n, 3) \
         + w[:, :, pivot][:, :, None]
+
+
+def _oscillation(rng: np.random.Generator, b: int, t: int, amplitude: np.ndarray, freq_hz: np.ndarray, fps: float
+                 ) -> np.ndarray:
+    """(B, T) sinusoids of per-window amplitude and frequency, random phase."""
+    time_s = np.arange(t)[None, :] / float(fps)
+    phase = rng.uniform(0.0, 2 * np.pi, size=(b, 1))
+    return amplitude[:, None] * np.sin(2 * np.pi * freq_hz[:, None] * time_s + phase)
+
+
+def moving_arms(windows: np.ndarray, side: str, rng: np.random.Generator, rest_share: float = 0.6,
+                fps: float = 25.0) -> np.ndarray:
+    """Windows (B, T, 13, 3) with one arm replaced by a new moving arm of the same bone lengths (frame by
+    frame). The upper arm's direction is a flexion `a` (0 hanging, + forwards, - backwards) and an abduction
+    `b` (sideways, outwards), the elbow a bend `e` in the flexion plane, the forearm turned about the upper
+    arm by a twist; each angle is a base value plus a sinusoid. A `rest_share` of the arms hang near rest and
+    swing as in a walk (base a -20..35, b 3..25, e 0..70 deg; swing up to 35 deg at 0.4-1.2 Hz); the others
+    go anywhere (a -30..150, b -20..80, e 0..140; slower, smaller oscillation). Directions are in the body's
+    axes: x outwards for the left side, y up, z forwards."""
+    w = np.array(windows, dtype=np.float64, copy=True)
+    nb, t = w.shape[:2]
+    if nb == 0 or t == 0:
+        return w
+    sh, el, wr = J(f"{side}_shoulder"), J(f"{side}_elbow"), J(f"{side}_wrist")
+    upper = np.linalg.norm(w[:, :, el] - w[:, :, sh], axis=-1, keepdims=True)
+    fore = np.linalg.norm(w[:, :, wr] - w[:, :, el], axis=-1, keepdims=True)
+    out = 1.0 if side == "l" else -1.0
+    rest = rng.random(nb) < rest_share
+    u = lambda lo, hi: rng.uniform(lo, hi, nb)  # noqa: E731
+    a0 = np.where(rest, u(-20.0, 35.0), u(-30.0, 150.0))
+    b0 = np.where(rest, u(3.0, 25.0), u(-20.0, 80.0))
+    e0 = np.where(rest, u(0.0, 70.0), u(0.0, 140.0))
+    twist = u(-40.0, 40.0)
+    freq = np.where(rest, u(0.4, 1.2), u(0.1, 0.8))
+    a = a0[:, None] + _oscillation(rng, nb, t, np.where(rest, u(0.0, 35.0), u(0.0, 25.0)), freq, fps)
+    bb = b0[:, None] + _oscillation(rng, nb, t, u(0.0, 8.0), freq, fps)
+    e = np.clip(e0[:, None] + _oscillation(rng, nb, t, np.where(rest, u(0.0, 20.0), u(0.0, 30.0)), freq, fps),
+                0.0, 150.0)
+    a, bb, e = np.radians(a), np.radians(np.maximum(bb, -20.0)), np.radians(e)
+
+    def direction(flex):  # Rz(out * b) Rx(-flex) applied to straight down
+        return np.stack([out * np.cos(flex) * np.sin(bb), -np.cos(flex) * np.cos(bb), np.sin(flex)], -1)
+
+    d = direction(a)
+    f = direction(a + e)
+    rot = rotation_matrices(d.reshape(-1, 3), np.repeat(np.radians(twist) * out, t))
+    f = np.einsum("nij,nj->ni", rot, f.reshape(-1, 3)).reshape(nb, t, 3)
+    w[:, :, el] = w[:, :, sh] + upper * d
+    w[:, :, wr] = w[:, :, el] + fore * f
+    return w
+
+
+def _twist_windows(w: np.ndarray, rng: np.random.Generator, max_deg: float, fps: float) -> None:
+    """In place: the upper body (all but pelvis and hips) turned about the vertical through the pelvis by a
+    constant plus an oscillation (walking's counter-rotation), the hips by -0.4 of that."""
+    b, t = w.shape[:2]
+    ang = np.radians(rng.uniform(-0.5, 0.5, (b, 1)) * max_deg
+                     + _oscillation(rng, b, t, rng.uniform(0.0, 0.5 * max_deg, b), rng.uniform(0.4, 1.2, b), fps))
+    hips = [J("l_hip"), J("r_hip")]
+    upper = [J(x) for x in CANONICAL.joint_names if x not in ("pelvis", "l_hip", "r_hip")]
+    for joints, k in ((upper, 1.0), (hips, -0.4)):
+        c, s = np.cos(k * ang)[..., None], np.sin(k * ang)[..., None]
+        rel = w[:, :, joints] - w[:, :, J("pelvis")][:, :, None]
+        x, z = rel[..., 0].copy(), rel[..., 2].copy()
+        rel[..., 0], rel[..., 2] = c * x + s * z, -s * x + c * z
+        w[:, :, joints] = rel + w[:, :, J("pelvis")][:, :, None]

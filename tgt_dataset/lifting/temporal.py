@@ -353,7 +353,7 @@ def project_windows(poses: np.ndarray, rng: np.random.Generator, ranges: CameraR
 def make_sequence_batch(clips, n: int, length: int, rng, ranges, noise: TemporalNoise, augment: Augment):
     """n noisy 2D windows and their 3D: (uv, conf, target, measured)."""
     poses, meas, fps = sample_windows(clips, length, n, rng)
-    poses = augment_sequences(poses, rng, augment)
+    poses = augment_sequences(poses, rng, augment, fps)
     uv, target = project_windows(poses, rng, ranges)
     uv, conf = temporal_detector_2d(uv, poses, fps, rng, noise)
     return uv, conf, target, meas
@@ -417,8 +417,8 @@ def train_temporal(train_clips: list[MotionClip], val_clips: list[MotionClip], p
 
     # mean pose and statistics from sample windows
     n_stat = max(8, params.stat_poses // length)
-    p0, m0, _ = sample_windows(train, length, n_stat, rng)
-    _, tgt0 = project_windows(augment_sequences(p0, rng, augment), rng, ranges)
+    p0, m0, fps0 = sample_windows(train, length, n_stat, rng)
+    _, tgt0 = project_windows(augment_sequences(p0, rng, augment, fps0), rng, ranges)
     tgt0 = np.where(m0[..., None], tgt0, np.nan).reshape(-1, N_CANON, 3)
     trained = np.isfinite(tgt0).all(-1).any(0)
     with warnings.catch_warnings():
