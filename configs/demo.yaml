@@ -9,7 +9,6 @@ heldout_talks: 3             # talks of the held-out synthetic corpus (another s
 lifter_epochs: 6             # short lifter training (150 batches of 32 windows each) so the demo stays within minutes
 lifter_talks: 8              # talks of the lifter's own synthetic corpus (seed + 2000: other speakers)
 release_version: 0.1.0
-allow_missing: false         # skip commands this checkout lacks instead of failing
 sentences:
   - "The economy will grow into a big circle of trade around the world"
   - "I really think that we should push this idea forward together"

@@ -72,7 +72,15 @@ def test_generated_motion_follows_the_plan(demo):
     # no jumps between merged gestures: joint speed stays within human range
     speed = np.linalg.norm(np.diff(pos, axis=0), axis=-1) * fps
     assert np.nanmax(speed) < 6.0
-    assert len(plan["words"]) == len(plan["words"]) and all("type" in w for w in plan["words"])
+    # every spoken word of the demo's second sentence is in the plan, in order, with a type and a time
+    import yaml
+
+    from tgt_dataset.cli import CONFIG_DIR
+
+    sentence = yaml.safe_load((CONFIG_DIR / "demo.yaml").read_text())["sentences"][1]
+    assert [w["word"].lower() for w in plan["words"]] == sentence.lower().split()
+    assert all(w["type"] in ("Beat", "Imagistic", "No-Gesture") for w in plan["words"])
+    assert all(a["end"] <= b["start"] + 1e-3 for a, b in zip(plan["words"], plan["words"][1:]))
 
 
 def test_generate_after_demo_needs_only_the_workspace(demo, tmp_path):

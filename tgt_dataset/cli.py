@@ -6,7 +6,6 @@ plain typed parameters. Configs live in the top-level `configs/` folder, one pri
 from __future__ import annotations
 
 import importlib
-import importlib.util
 import logging
 import re
 import sys
@@ -59,23 +58,9 @@ COMMANDS: dict[str, tuple[str, str, str, str | None]] = {
 }
 
 
-def available_commands() -> dict[str, tuple[str, str, str, str | None]]:
-    """Commands whose handler module is present in this checkout."""
-    out = {}
-    for name, spec in COMMANDS.items():
-        module = spec[0].split(":")[0]
-        try:
-            found = importlib.util.find_spec(module) is not None
-        except ModuleNotFoundError:
-            found = False
-        if found and (CONFIG_DIR / f"{spec[1]}.yaml").is_file():
-            out[name] = spec
-    return out
-
-
 def usage() -> str:
-    cmds = available_commands()
-    width = max(len(n) for n in cmds) if cmds else 10
+    cmds = COMMANDS
+    width = max(len(n) for n in cmds)
     lines = ["usage: tgt <command> [key=value ...] [--cfg job]", "",
              "Every command shares a workspace: work=<dir> (default ./tgt-work). Overrides are hydra's key=value.",
              "", "commands:"]
@@ -91,7 +76,7 @@ def split_argv(argv: list[str]) -> tuple[str, list[str], bool, bool]:
         if "=" in tok or tok.startswith("-"):
             break
         words.append(tok)
-    cmds = available_commands()
+    cmds = COMMANDS
     command = None
     for n in (2, 1):
         cand = " ".join(words[:n])
@@ -101,10 +86,6 @@ def split_argv(argv: list[str]) -> tuple[str, list[str], bool, bool]:
     if command is None:
         if not words:
             raise TgtError("no command given; run `tgt --help` for the list")
-        known = COMMANDS.get(" ".join(words[:2])) or COMMANDS.get(words[0])
-        if known:
-            raise TgtError(f"command {' '.join(words[:2]) if COMMANDS.get(' '.join(words[:2])) else words[0]!r} "
-                           "is not available in this checkout yet")
         raise TgtError(f"unknown command {' '.join(words)!r}; run `tgt --help` for the list")
     rest = argv[len(command.split()):]
     positional_key = cmds[command][3]
@@ -171,7 +152,7 @@ def run(argv: list[str]) -> int:
         print(usage())
         return 0
     command, overrides, print_cfg, show_help = split_argv(argv)
-    handler, config_name, help_line, _ = available_commands()[command]
+    handler, config_name, help_line, _ = COMMANDS[command]
     if show_help or print_cfg:
         from hydra import compose, initialize_config_dir
         from hydra.core.global_hydra import GlobalHydra

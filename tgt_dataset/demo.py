@@ -69,29 +69,22 @@ def demo_steps(cfg: dict) -> list[tuple[str, list[str]]]:
 def demo_command(cfg: dict) -> None:
     import importlib
 
-    from .cli import available_commands, compose_config
+    from .cli import COMMANDS, compose_config
 
     work = Path(cfg["work"])
     if not cfg["overwrite"] and work.is_dir() and any(work.iterdir()):
         raise TgtError(f"workspace {work} is not empty (a previous demo?); pass work=<new dir>, or "
                        "overwrite=true to rebuild every artifact in it")
     steps = demo_steps(cfg)
-    cmds = available_commands()
-    missing = [n for n, _ in steps if n not in cmds]
-    if missing and not cfg["allow_missing"]:
-        raise TgtError(f"demo: commands not available in this checkout: {', '.join(sorted(set(missing)))}")
     t_all = time.perf_counter()
     timings = []
     for name, overrides in steps:
-        if name not in cmds:
-            print(f"== tgt {name}: not available in this checkout yet, skipped")
-            continue
         if name == "release" and (work / "releases" / str(cfg["release_version"])).exists():
             print(f"\n== tgt release: {cfg['release_version']} exists and releases are immutable: skipped "
                   "(release_version=<new> makes another)")
             continue
         print(f"\n== tgt {name} " + " ".join(o for o in overrides if not o.startswith(("work=", "seed=", "workers=", "device="))))
-        handler, config_name, _, _ = cmds[name]
+        handler, config_name, _, _ = COMMANDS[name]
         sub = compose_config(config_name, overrides)
         module, func = handler.split(":")
         t0 = time.perf_counter()

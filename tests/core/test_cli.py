@@ -1,7 +1,9 @@
 import subprocess
 import sys
 
-from tgt_dataset.cli import COMMANDS, CONFIG_DIR, available_commands
+import importlib
+
+from tgt_dataset.cli import COMMANDS, CONFIG_DIR
 
 TGT = [sys.executable, "-m", "tgt_dataset.cli"]
 
@@ -10,18 +12,19 @@ def run(args, cwd):
     return subprocess.run(TGT + args, cwd=cwd, capture_output=True, text=True, timeout=120)
 
 
-def test_help_lists_every_available_command(tmp_path):
+def test_help_lists_every_command(tmp_path):
     r = run(["--help"], tmp_path)  # from an unrelated working directory
     assert r.returncode == 0
-    for name in available_commands():
-        assert f"  {name} " in r.stdout
-    assert "validate" in r.stdout
+    lines = r.stdout.splitlines()
+    assert [name for name in COMMANDS if not any(line.startswith(f"  {name} ") for line in lines)] == []
 
 
-def test_every_command_has_a_config_once_present():
-    for name, (handler, config, help_line, _) in available_commands().items():
-        assert (CONFIG_DIR / f"{config}.yaml").is_file()
-        assert help_line
+def test_every_command_has_its_handler_and_config():
+    for name, (handler, config, help_line, _) in COMMANDS.items():
+        module, func = handler.split(":")
+        assert callable(getattr(importlib.import_module(module), func)), name
+        assert (CONFIG_DIR / f"{config}.yaml").is_file(), name
+        assert help_line, name
 
 
 def test_bad_override_is_one_line(tmp_path):
