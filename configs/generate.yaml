@@ -21,7 +21,7 @@ smooth_sigma: null                       # Gaussian smoothing of the merged moti
 window: null                             # classifier smoothing window in words (null: preset's: the trained one / 5)
 sample: null                             # imagistic sampling: word | cluster (null: the preset's: word / cluster)
 rest_pause_s: null                       # silent pauses this long go to rest (null: the preset's: 1.0 s / never)
-torso_sigma: null                        # extra Gaussian smoothing of the torso joints, frames (null: preset's, 25 / 0)
+torso_sigma: null                        # extra Gaussian smoothing of the torso joints, frames (null: preset's, 100 / 0)
 no_gesture: null                         # hold (the entry's median pose) | motion (null: the preset's, hold / motion)
 rest_frames: 12                          # frames to return to rest at the end
 video: true                              # stick-figure MP4 with the audio

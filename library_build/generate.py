@@ -54,7 +54,7 @@ class GeneratorConfig:
     stroke_align: bool = True  # put each imagistic gesture's stroke (its motion-energy peak) on its word
     rest_pause_s: float = 1.0  # silent pauses at least this long go to rest (no-gesture motion); 0: never
     no_gesture: str = "hold"  # hold: a no-gesture span holds its retrieved entry's median pose | motion: plays it
-    torso_sigma: float = 25.0  # Gaussian smoothing of the torso joints (pelvis, spine, neck, head, shoulders,
+    torso_sigma: float = 100.0  # Gaussian smoothing of the torso joints (pelvis, spine, neck, head, shoulders,
     #   hips) in frames, on top of smooth_sigma; 0: off
 
     @classmethod
