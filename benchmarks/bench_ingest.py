@@ -124,6 +124,9 @@ def main() -> None:
         print(f"fastest of {args.repeat} runs. TED, wall: 9.5 M frames at the measured wall-clock rate (this machine, "
               "this load). TED at CPU cost: the measured CPU seconds per frame spread over min(workers, 2) cores "
               "with nothing else running. Ray's CPU s count only this process (its workers are not children).")
+        own, kids = (resource.getrusage(k).ru_maxrss / 1024 for k in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+        print(f"peak RSS: {own:.0f} MiB this process (the driver, and every video of the workers=1 runs), "
+              f"{kids:.0f} MiB the largest pool worker; {nbytes / args.videos / 2 ** 20:.1f} MiB of JSON a video")
         best = max((r for r in rows if r[0].startswith("tgt ingest") and "ray" not in r[0]), key=lambda r: r[1])
         print(f"openpose ingest: {n / best[2]:.0f} frames/s end to end ({best[1]} workers)")
     finally:

@@ -85,6 +85,7 @@ def ingest(source: str, input_path, out, params: IngestParams, *, workers: int =
             else:
                 fn = partial(run_job, params=params, out_dir=str(w.path))
             results = []
+            hashes = _HashFold(input_path)
             # closing(): on an error the workers are stopped before the temporary folder is removed, so no
             # worker writes into it afterwards
             with closing(iter_videos(fn, jobs, workers, desc=f"ingest {source}", executor=executor,
@@ -96,9 +97,10 @@ def ingest(source: str, input_path, out, params: IngestParams, *, workers: int =
                         log.warning("skipped %s: %s", r.job.video, r.error)
                     elif cache is not None:
                         _link_entry(cache_entry(cache, r.job), w.path)
+                    hashes.add(r)
                     results.append(r)
             summary = _write(w, results, source, input_path, params)
-            digest = folder_sha256(input_path, results)
+            digest = folder_sha256(input_path, hashes.known)
             if digest is not None:
                 w.input_sha256["input"] = digest
     except BaseException:
@@ -157,20 +159,32 @@ def _link_entry(entry: Path, dest: Path) -> None:
                 shutil.copyfile(f, target)
 
 
-def folder_sha256(input_path, results) -> str | None:
+class _HashFold:
+    """The workers' file hashes, keyed by path relative to the input folder, taken out of each result as it
+    arrives (the result keeps none): the driver holds one copy of them, not one in the results and another
+    in the digest's table."""
+
+    def __init__(self, input_path):
+        self.root = os.path.abspath(input_path)
+        self.known: dict[str, str] = {}
+
+    def add(self, r) -> None:
+        for folder, files in r.input_sha256.items():
+            rel = os.path.relpath(os.path.abspath(folder), self.root)
+            prefix = "" if rel == "." else rel.replace(os.sep, "/") + "/"
+            for name, digest in files.items():
+                self.known[prefix + name] = digest
+        r.input_sha256 = {}
+
+
+def folder_sha256(input_path, known: dict) -> str | None:
     """provenance.sha256_input of a plain input folder, reusing the hashes the workers computed while they
-    read the files (each file is read once); files no worker read are hashed here. None for a file or an
-    artifact input (the artifact writer hashes those as before)."""
+    read the files (`known`: path relative to the folder -> sha256; each file is read once; emptied here);
+    files no worker read are hashed here. None for a file or an artifact input (the artifact writer hashes
+    those as before)."""
     root = os.path.abspath(input_path)
     if not os.path.isdir(root) or os.path.isfile(os.path.join(root, STAGE_FILE)):
         return None
-    known: dict[str, str] = {}
-    for r in results:
-        for folder, files in r.input_sha256.items():
-            rel = os.path.relpath(os.path.abspath(folder), root)
-            prefix = "" if rel == "." else rel.replace(os.sep, "/") + "/"
-            for name, digest in files.items():
-                known[prefix + name] = digest
     files = {}
 
     # the same files as provenance.file_manifest: every file under root (symlinks to files followed),
@@ -183,7 +197,7 @@ def folder_sha256(input_path, results) -> str | None:
                 walk(e.path, prefix + e.name + "/")
             elif e.name != STAGE_FILE and e.is_file():
                 key = prefix + e.name
-                files[key] = known.get(key) or sha256_file(Path(e.path))
+                files[key] = known.pop(key, None) or sha256_file(Path(e.path))
 
     walk(root, "")
     return hashlib.sha256(json.dumps(files, sort_keys=True).encode()).hexdigest()
