@@ -174,9 +174,10 @@ class BeatLibrary:
         cands = [c for c in (j - 1, j) if lo <= c < hi]
         return min(cands, key=lambda c: (abs(int(self.lengths[c]) - int(n_frames)), c))
 
-    def query(self, audio_keyframes, n_frames: int) -> Retrieval:
+    def query(self, audio_keyframes, n_frames: int, shorten: str = "drop") -> Retrieval:
         """audio_keyframes: increasing frame indices (at the library fps) in [0, n_frames) -> the warped gesture,
-        n_frames long, whose motion keyframes sit on the audio keyframes."""
+        n_frames long, whose motion keyframes sit on the audio keyframes. shorten: how a piece that gets shorter
+        is played (drop: evenly spaced original frames, the authors'; interpolate: resampled)."""
         akf = np.asarray(audio_keyframes, dtype=np.int64).reshape(-1)
         n_frames = int(n_frames)
         if n_frames < 1:
@@ -187,7 +188,7 @@ class BeatLibrary:
         motion = self.motion(i)
         src, dst = match_keyframes(self.keyframes[i], motion.shape[0], akf, n_frames)
         if src.size:
-            out = warp_to_keyframes(motion, src, dst, n_out=n_frames)
+            out = warp_to_keyframes(motion, src, dst, n_out=n_frames, shorten=shorten)
         else:
             out = resample_length(motion, n_frames)
         return Retrieval(library="beat", entry_id=self._entry_ids[int(i)], entry=int(i), motion=out,

@@ -35,6 +35,24 @@ def test_shorten_drops_evenly_spaced_frames():
     assert y[:, 0].tolist() == list(range(0, 21, 2))
 
 
+@pytest.mark.parametrize("src,dst", [([5, 20, 40], [3, 30, 45]), ([5, 20, 40], [10, 14, 20])])
+def test_interpolated_shortening_keeps_keyframes_exact(src, dst):
+    x = motion(50)
+    y = warp_to_keyframes(x, src, dst, shorten="interpolate")
+    for s, d in zip(src, dst):
+        np.testing.assert_array_equal(y[d], x[s])
+
+
+def test_interpolated_shortening_steps_evenly_where_dropping_does_not():
+    x = np.arange(31, dtype=float)[:, None]  # a ramp: 1 unit per frame
+    drop = warp_to_keyframes(x, [0, 30], [0, 13], n_out=14)
+    interp = warp_to_keyframes(x, [0, 30], [0, 13], n_out=14, shorten="interpolate")
+    np.testing.assert_allclose(np.diff(interp[:, 0]), 30 / 13)  # even steps: no jerk on a ramp
+    assert np.ptp(np.diff(drop[:, 0])) >= 1  # dropped frames: steps of 2 and 3 frames
+    with pytest.raises(ValueError, match="shorten"):
+        warp_to_keyframes(x, [0, 30], [0, 13], n_out=14, shorten="skip")
+
+
 def test_n_out_and_errors():
     x = motion(30)
     assert warp_to_keyframes(x, [10], [20]).shape[0] == 40  # tail kept as long as it was

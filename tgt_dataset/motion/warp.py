@@ -2,8 +2,9 @@
 
 warp_to_keyframes: piecewise linear in time between anchors (the keyframes, plus the first and last frames).
 A piece that gets longer is filled by linear interpolation between the original frames; a piece that gets
-shorter keeps evenly spaced original frames and drops the rest. Each source keyframe lands exactly (bit for
-bit) on its target frame.
+shorter keeps evenly spaced original frames and drops the rest (`shorten="drop"`, the authors' rule) or, with
+`shorten="interpolate"`, is sampled at its even spacing by the same linear interpolation (no uneven frame
+steps, so less jerk). Each source keyframe lands exactly (bit for bit) on its target frame.
 
 merge_gestures: consecutive gestures joined end to start; the first `blend` frames of each following gesture
 are replaced by a linear interpolation from the previous gesture's last frame, so the total length is the
@@ -16,7 +17,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
 
-def warp_to_keyframes(motion, source_keys, target_keys, n_out: int | None = None) -> np.ndarray:
+def warp_to_keyframes(motion, source_keys, target_keys, n_out: int | None = None, shorten: str = "drop") -> np.ndarray:
     """(T, ...) motion, (K,) source keyframe indices, (K,) target frame indices -> (n_out, ...) motion.
 
     Frames before the first keyframe and after the last are warped with the same rule between the ends:
@@ -27,6 +28,8 @@ def warp_to_keyframes(motion, source_keys, target_keys, n_out: int | None = None
     dst = np.asarray(target_keys, dtype=np.int64).reshape(-1)
     if src.shape != dst.shape:
         raise ValueError(f"{src.size} source keyframes but {dst.size} targets")
+    if shorten not in ("drop", "interpolate"):
+        raise ValueError(f"shorten must be drop or interpolate, got {shorten!r}")
     if n_in == 0:
         raise ValueError("empty motion")
     if n_out is None:
@@ -46,7 +49,7 @@ def warp_to_keyframes(motion, source_keys, target_keys, n_out: int | None = None
     s = np.interp(f, a_dst, a_src) if a_dst.size > 1 else np.full(n_out, a_src[0])
     # shortened pieces: drop frames (round to an original frame); lengthened ones: interpolate
     piece = np.clip(np.searchsorted(a_dst, f, side="right") - 1, 0, max(a_dst.size - 2, 0))
-    if a_dst.size > 1:
+    if a_dst.size > 1 and shorten == "drop":
         shrink = (a_src[piece + 1] - a_src[piece]) > (a_dst[piece + 1] - a_dst[piece])
         s = np.where(shrink, np.floor(s + 0.5), s)
     s = np.clip(s, 0, n_in - 1)
