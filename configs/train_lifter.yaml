@@ -79,7 +79,7 @@ augment:              # 3D variation of each training pose before projection
                         # detectors place "the neck" or "the hips" differently, which must not read as depth
   neck_back_m: 0.03     # neck, head and nose moved back by this first (synthetic necks sit 2 cm in front of the
                         # shoulders, Kinect and BVH rigs' 0-2 cm behind them; docs/lifting.md)
-  # the temporal model's windows only:
+  # the temporal model's windows only; both off: no better on the BVH files (docs/decisions/temporal-lifter.md)
   moving_arm_prob: 0.0  # each arm of a window replaced by a new moving arm (the synthetic speakers hold their hands
                         # in front; real people also let them hang and swing)
   rest_arm_share: 0.6   # ... of those, the share near the hanging rest pose, swinging as in a walk (the rest anywhere)

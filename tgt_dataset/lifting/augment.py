@@ -206,7 +206,7 @@ def augment_sequences(windows: np.ndarray, rng: np.random.Generator, aug: Augmen
         p = scale_bones(p, rep(f))
     p = p.reshape(b, t, CANONICAL.n_joints, 3)
     for side in ("l", "r"):
-        moving = rng.random(b) < aug.moving_arm_prob
+        moving = rng.random(b) < aug.moving_arm_prob if aug.moving_arm_prob > 0 else np.zeros(b, bool)
         if moving.any():
             p[moving] = moving_arms(p[moving], side, rng, aug.rest_arm_share, fps)
         sel = np.flatnonzero((rng.random(b) < aug.arm_prob) & ~moving)
@@ -253,7 +253,7 @@ def moving_arms(windows: np.ndarray, side: str, rng: np.random.Generator, rest_s
     frame). The upper arm's direction is a flexion `a` (0 hanging, + forwards, - backwards) and an abduction
     `b` (sideways, outwards), the elbow a bend `e` in the flexion plane, the forearm turned about the upper
     arm by a twist; each angle is a base value plus a sinusoid. A `rest_share` of the arms hang near rest and
-    swing as in a walk (base a -20..35, b 3..25, e 0..70 deg; swing up to 35 deg at 0.4-1.2 Hz); the others
+    swing as in a walk (base a -15..20, b 3..20, e 0..35 deg; swing up to 30 deg at 0.4-1.2 Hz); the others
     go anywhere (a -30..150, b -20..80, e 0..140; slower, smaller oscillation). Directions are in the body's
     axes: x outwards for the left side, y up, z forwards."""
     w = np.array(windows, dtype=np.float64, copy=True)
@@ -266,12 +266,12 @@ def moving_arms(windows: np.ndarray, side: str, rng: np.random.Generator, rest_s
     out = 1.0 if side == "l" else -1.0
     rest = rng.random(nb) < rest_share
     u = lambda lo, hi: rng.uniform(lo, hi, nb)  # noqa: E731
-    a0 = np.where(rest, u(-20.0, 35.0), u(-30.0, 150.0))
-    b0 = np.where(rest, u(3.0, 25.0), u(-20.0, 80.0))
-    e0 = np.where(rest, u(0.0, 70.0), u(0.0, 140.0))
+    a0 = np.where(rest, u(-15.0, 20.0), u(-30.0, 150.0))
+    b0 = np.where(rest, u(3.0, 20.0), u(-20.0, 80.0))
+    e0 = np.where(rest, u(0.0, 35.0), u(0.0, 140.0))
     twist = u(-40.0, 40.0)
     freq = np.where(rest, u(0.4, 1.2), u(0.1, 0.8))
-    a = a0[:, None] + _oscillation(rng, nb, t, np.where(rest, u(0.0, 35.0), u(0.0, 25.0)), freq, fps)
+    a = a0[:, None] + _oscillation(rng, nb, t, np.where(rest, u(0.0, 30.0), u(0.0, 25.0)), freq, fps)
     bb = b0[:, None] + _oscillation(rng, nb, t, u(0.0, 8.0), freq, fps)
     e = np.clip(e0[:, None] + _oscillation(rng, nb, t, np.where(rest, u(0.0, 20.0), u(0.0, 30.0)), freq, fps),
                 0.0, 150.0)
