@@ -32,3 +32,5 @@ imagistic:
   steps: 16                 # points per trajectory
   mirror: none              # none | dominant (mirror left-handed gestures onto the right hand)
   silhouette_sample: 3000   # gestures sampled (seeded) to score each k
+executor: local             # how the gestures are cut, one video per task: local (a pool of `workers`) | ray
+ray_address: null           # with executor=ray: join this running cluster (docs/executor.md)

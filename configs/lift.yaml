@@ -36,3 +36,5 @@ threads: 0                     # torch CPU threads; 0 = torch's default (one per
 executor: local                # local (this process, or a pool of `workers`) | ray (docs/executor.md): each video a task
 ray_address: null              # with executor=ray: join this running cluster (ray start --head) instead of a local one
 gpus_per_task: 0.0             # with executor=ray on a cluster with GPUs: each task's share of one (e.g. 0.25); 0 = CPU
+resume: auto                   # auto (on with executor=ray) | true | false: finished videos kept in .<out>.partial-<key>/
+                               # beside out, so the same command after a crash redoes only the others

@@ -13,7 +13,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
-from tqdm import tqdm
 
 from tgt_dataset.errors import InputError
 from tgt_dataset.skeletons import CANONICAL
@@ -145,39 +144,112 @@ def locate_words(words: tuple[str, ...], sentence: tuple[str, ...], times: np.nd
 
 # -- reading ---------------------------------------------------------------------------------------------------
 def extract_clips(corpus, types: tuple[str, ...], fps: float = 25.0, stream: str = "3d",
-                  gestures: pd.DataFrame | None = None, progress: bool = True, context: int = 15
+                  gestures: pd.DataFrame | None = None, progress: bool = True, context: int = 15, *,
+                  workers: int = 1, executor: str = "local", ray_address: str | None = None
                   ) -> tuple[list[GestureClip], list[dict]]:
     """Cut every gesture of the given types out of an open corpus (tgt_dataset.corpus.Corpus); `gestures`
     narrows its gestures table (e.g. to one annotation source).
 
+    The videos are the unit of work (`cut_video`, one task each), mapped by tgt's executor: this process,
+    a local pool of `workers`, or Ray (`executor=ray`, `ray_address`): each task reads its video's pose
+    shards itself; the clips (a few KB each) come back in the order of the segments, whatever ran them.
+
     Returns (clips with gaps filled, reject rows for gestures that have no usable motion)."""
+    from contextlib import closing
+    from functools import partial
+
+    from tgt_dataset.executor import iter_videos
+
     g = corpus.gestures_df if gestures is None else gestures
     g = g[g["type"].isin(types)]
-    clips: list[GestureClip] = []
-    rejects: list[dict] = []
     by_segment = list(g.groupby("segment", sort=True))
     w = corpus.words_df.sort_values(["segment", "index"])
     transcripts = {sid: (tuple(str(t) for t in ws["text"]), ws[["start", "end"]].to_numpy(dtype=np.float64))
                    for sid, ws in w.groupby("segment", sort=False)}
-    for sid, rows in tqdm(by_segment, desc="cutting gestures", unit="segment", disable=not progress, leave=False):
-        seq = corpus.poses(sid).get(stream)  # one npz read per segment
+    seg = corpus.segments_df
+    video_of = dict(zip(seg["id"].astype(str), seg["video"].astype(str)))
+    pose_file = dict(zip(seg["id"].astype(str), seg["pose_file"].astype(str)))
+    jobs: dict[str, list] = {}
+    for sid, rows in by_segment:
+        gest = tuple((str(r.id), str(r.type), float(r.start), float(r.end), tuple(str(x) for x in r.words),
+                      str(getattr(r, "concept", "") or "")) for r in rows.itertuples(index=False))
+        sentence, times = transcripts.get(sid, ((), np.zeros((0, 2))))
+        jobs.setdefault(video_of.get(str(sid), str(sid)), []).append(
+            (str(sid), pose_file.get(str(sid), ""), gest, sentence, times))
+    settings = CutSettings(str(corpus.path), stream, float(fps), int(context))
+    done: dict[str, tuple[list, list]] = {}
+    items = [CutJob(v, tuple(s)) for v, s in jobs.items()]
+    with closing(iter_videos(partial(cut_video, settings=settings), items, workers, desc="cutting gestures",
+                             executor=executor, ray_address=ray_address)) as it:
+        for r in it:
+            done.update(r)
+    clips: list[GestureClip] = []
+    rejects: list[dict] = []
+    for sid, _ in by_segment:  # the segments' order, whatever order the videos came back in
+        c, rj = done[str(sid)]
+        clips.extend(c)
+        rejects.extend(rj)
+    return clips, rejects
+
+
+@dataclass(frozen=True)
+class CutJob:
+    """One video's segments: (segment id, pose file, gestures (id, type, start, end, words, concept),
+    transcript words, their (start, end) times)."""
+
+    video: str
+    segments: tuple
+
+    @property
+    def label(self) -> str:
+        return self.video
+
+
+@dataclass(frozen=True)
+class CutSettings:
+    corpus: str
+    stream: str
+    fps: float
+    context: int
+
+
+def cut_video(job: CutJob, *, settings: CutSettings) -> dict[str, tuple[list, list]]:
+    """segment id -> (clips, reject rows) for one video (extract_clips' per-video work)."""
+    from pathlib import Path
+
+    from tgt_dataset.artifacts import load_npz
+    from tgt_dataset.corpus import pose_from_arrays
+    from tgt_dataset.ingest.skeleton_store import register_corpus_skeletons
+
+    register_corpus_skeletons(settings.corpus)
+    stream, fps, context = settings.stream, settings.fps, settings.context
+    out = {}
+    for sid, rel, gest, sentence, times in job.segments:
+        clips: list[GestureClip] = []
+        rejects: list[dict] = []
+        out[sid] = (clips, rejects)
+        seq = None
+        if rel:  # one npz read per segment; every stream parsed, as Corpus.poses does
+            path = Path(settings.corpus) / rel
+            arrays = load_npz(path)
+            seq = {s: pose_from_arrays(arrays, s, path) for s in sorted({k.split("__")[0] for k in arrays})
+                   }.get(stream)
         if seq is None:
-            for r in rows.itertuples(index=False):
-                rejects.append(reject_row(r.id, "no_pose", f"segment has no {stream!r} stream", segment=sid,
-                                          type=r.type))
+            for gid, gtype, *_ in gest:
+                rejects.append(reject_row(gid, "no_pose", f"segment has no {stream!r} stream", segment=sid,
+                                          type=gtype))
             continue
         if seq.skeleton != "canonical" or seq.space != "root_rel_m" or seq.dims != 3:
-            raise InputError(corpus.path / corpus.segments_df.set_index("id").loc[sid, "pose_file"],
+            raise InputError(Path(settings.corpus) / rel,
                              f"stream {stream!r} must be canonical root_rel_m 3D, got {seq.skeleton} "
                              f"{seq.space} {seq.dims}D", record=sid)
-        sentence, times = transcripts.get(sid, ((), np.zeros((0, 2))))
-        for r in rows.itertuples(index=False):
-            a = int(round((r.start - seq.start) * seq.fps))
-            b = int(round((r.end - seq.start) * seq.fps))
+        for gid, gtype, start, end, words, concept in gest:
+            a = int(round((start - seq.start) * seq.fps))
+            b = int(round((end - seq.start) * seq.fps))
             if a < 0 or b > seq.n_frames + 1 or b <= a:
-                rejects.append(reject_row(r.id, "outside_pose",
+                rejects.append(reject_row(gid, "outside_pose",
                                           f"frames {a}-{b} outside the stream's 0-{seq.n_frames}",
-                                          segment=sid, type=r.type))
+                                          segment=sid, type=gtype))
                 continue
             b = min(b, seq.n_frames)
             pad = int(round(context * seq.fps / fps))
@@ -192,15 +264,13 @@ def extract_clips(corpus, types: tuple[str, ...], fps: float = 25.0, stream: str
                 n_total = max(n_before + n_clip, int(round(raw.shape[0] * scale)))
                 padded = resample(padded, n_total) if not np.isnan(padded).all() else np.full(
                     (n_total,) + raw.shape[1:], np.nan, np.float32)
-            words = tuple(str(w) for w in r.words)
-            concept = getattr(r, "concept", "") or ""
             clips.append(GestureClip(
-                id=r.id, segment=sid, type=r.type, start=float(r.start), end=float(r.end),
-                motion=padded[n_before:n_before + n_clip], fps=float(fps), words=words, concept=str(concept),
+                id=gid, segment=sid, type=gtype, start=float(start), end=float(end),
+                motion=padded[n_before:n_before + n_clip], fps=float(fps), words=words, concept=concept,
                 sentence=sentence,
-                word_positions=locate_words(words, sentence, times, (float(r.start), float(r.end))),
+                word_positions=locate_words(words, sentence, times, (float(start), float(end))),
                 missing_fraction=missing, before=padded[:n_before], after=padded[n_before + n_clip:]))
-    return clips, rejects
+    return out
 
 
 def screen(clips: list[GestureClip], limits: Limits) -> tuple[list[GestureClip], list[dict]]:

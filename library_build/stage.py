@@ -33,7 +33,7 @@ from .no_gesture import NoGestureParams, build_no_gesture_library
 log = logging.getLogger(__name__)
 
 TYPE_OF = {"imagistic": "Imagistic", "beat": "Beat", "no_gesture": "No-Gesture"}
-CONFIG_KEYS = {"corpus", "out", "library", "stream", "fps", "source", "encoder", "encoder_batch", "progress",
+CONFIG_KEYS = {"executor", "ray_address", "corpus", "out", "library", "stream", "fps", "source", "encoder", "encoder_batch", "progress",
                "limits", "beat", "imagistic", "energy", "split"}
 
 
@@ -43,7 +43,8 @@ def build_libraries(corpus, out, libraries=NAMES, *, fps: float = 25.0, stream: 
                     imagistic: ImagisticParams = ImagisticParams(), encoder: str | None = None,
                     embed: Embedder | None = None, device: str = "cpu", encoder_batch: int = 32,
                     config: dict | None = None, overwrite: bool = False, progress: bool = True,
-                    split: str = "auto") -> dict:
+                    split: str = "auto", workers: int = 1, executor: str = "local",
+                    ray_address: str | None = None) -> dict:
     """Build the named libraries from a corpus into `out`; returns {library: stats} (see stats.json).
 
     split: the segments whose gestures are used: auto (train when the corpus has splits, else all) | train |
@@ -51,7 +52,10 @@ def build_libraries(corpus, out, libraries=NAMES, *, fps: float = 25.0, stream: 
     refuse libraries that hold one of its segments.
 
     embed: a `sentence words -> (n, d)` function to use instead of the encoder (the manifest then records
-    `encoder` as given, so queries must pass the same function to load_libraries)."""
+    `encoder` as given, so queries must pass the same function to load_libraries).
+
+    workers / executor / ray_address: how the gestures are cut out of the corpus, one video per task
+    (clips.extract_clips: this process, a local pool, or Ray); the libraries are the same either way."""
     libraries = tuple(libraries)
     bad = [n for n in libraries if n not in NAMES]
     if bad or not libraries:
@@ -65,7 +69,8 @@ def build_libraries(corpus, out, libraries=NAMES, *, fps: float = 25.0, stream: 
     log.info("%s: split %s, %d segments", corp.path, split, len(in_split))
     log.info("%s: %d gestures (source %s) of which %s", corp.path, len(gestures), source,
              ", ".join(f"{(gestures['type'] == TYPE_OF[n]).sum()} {n}" for n in libraries))
-    clips, cut_rejects = extract_clips(corp, tuple(TYPE_OF[n] for n in libraries), fps, stream, gestures, progress)
+    clips, cut_rejects = extract_clips(corp, tuple(TYPE_OF[n] for n in libraries), fps, stream, gestures, progress,
+                                       workers=workers, executor=executor, ray_address=ray_address)
     built = {}
     for name in libraries:
         mine = [c for c in clips if c.type == TYPE_OF[name]]
@@ -193,7 +198,10 @@ def build_libraries_command(cfg: dict) -> None:
         no_gesture=_params(NoGestureParams, energy, "energy"),
         imagistic=_params(ImagisticParams, img, "imagistic", seed=int(cfg["seed"])),
         encoder=cfg.get("encoder"), device=str(cfg.get("device", "cpu")),
-        encoder_batch=int(cfg.get("encoder_batch", 32)), config=cfg, overwrite=bool(cfg["overwrite"]),
-        progress=bool(cfg["progress"]), split=str(cfg.get("split") or "auto"))
+        encoder_batch=int(cfg.get("encoder_batch", 32)),
+        config={k: v for k, v in cfg.items() if k not in ("executor", "ray_address")},  # how it ran: not recorded
+        overwrite=bool(cfg["overwrite"]), progress=bool(cfg["progress"]), split=str(cfg.get("split") or "auto"),
+        workers=int(cfg.get("workers") or 1), executor=str(cfg.get("executor") or "local"),
+        ray_address=cfg.get("ray_address") or None)
     print(f"wrote {cfg['out']}")
     print(summary_line(stats))

@@ -79,8 +79,8 @@ def head(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def data(tmp_path_factory):
-    """A synthetic corpus's OpenPose folders ingested here (2.5 s clips: several segments a video), and a tiny
-    frame lifter trained on its 3D."""
+    """A synthetic corpus ingested here as real data (source=synth: OpenPose JSON, words, gestures; two
+    segments a video), and a tiny frame lifter trained on its 3D."""
     from tgt_dataset.artifacts import artifact_writer
     from tgt_dataset.lifting.data import read_motion_corpus, split_clips
     from tgt_dataset.lifting.train import train_lifter
@@ -88,8 +88,8 @@ def data(tmp_path_factory):
 
     root = tmp_path_factory.mktemp("liftray")
     make_synth_corpus(root / "synth", talks=4, seed=3, clips_per_talk=2, progress=False)
-    params = IngestParams("openpose", clip_seconds=2.5)
-    ingest("openpose", root / "synth" / "openpose", root / "corpus", params, workers=1)
+    params = IngestParams("synth")
+    ingest("synth", root / "synth", root / "corpus", params, workers=1)
     train, val = split_clips(read_motion_corpus(root / "synth" / "corpus"), 0.3, 0)
     lifter, _ = train_lifter(train, val, TrainParams(**{**TINY, "max_epochs": 1}), progress=False)
     with artifact_writer(root / "lifter", "train_lifter") as w:
@@ -124,11 +124,11 @@ def test_lift_is_the_same_bytes_from_a_local_pool(data, tmp_path):
 def test_ingest_and_lift_on_a_ray_cluster_give_the_local_bytes(head, data, tmp_path):
     address, _ = head
     root, params, ref = data
-    ingest("openpose", root / "synth" / "openpose", tmp_path / "corpus", params, executor="ray",
-           ray_address=address)
+    ingest("synth", root / "synth", tmp_path / "corpus", params, executor="ray", ray_address=address)
     assert _files(tmp_path / "corpus") == _files(root / "corpus")
+    # gpus_per_task on a cluster without GPUs: the tasks run on CPUs (device=auto: the CPU), the same bytes
     run_lift(tmp_path / "corpus", root / "lifter", tmp_path / "lift", LiftParams(), executor="ray",
-             ray_address=address, truth_dir=root / "synth" / "corpus")
+             ray_address=address, truth_dir=root / "synth" / "corpus", gpus_per_task=0.5, device="auto")
     files = _files(tmp_path / "lift")
     assert files == _files(ref)
     assert len([f for f in files if f.startswith("poses/")]) == len(pd.read_parquet(ref / "segments.parquet"))
@@ -186,3 +186,83 @@ def test_a_killed_ray_worker_loses_and_duplicates_no_video(head, data, tmp_path)
     rep = pd.read_parquet(out / "report.parquet")
     assert rep["segment"].is_unique and len(rep) == len(pd.read_parquet(ref / "report.parquet"))
     assert not [p for p in (out / "poses").iterdir() if p.name.startswith(".")]  # no temporary file left
+
+
+def test_laban_scores_of_every_segment_are_the_same_bytes_on_ray(head, data, tmp_path, capsys):
+    """`tgt laban segment=all`: a score per segment of the lifted corpus, one video per task, the same bytes
+    from this process, a pool of 2 and the Ray cluster."""
+    from tgt_dataset.cli import compose_config
+    from tgt_dataset.motion.corpus_scores import run_laban_corpus
+    from tgt_dataset.motion.scores import read_score
+    from tgt_dataset.motion.stage import laban_command
+
+    address, _ = head
+    _, _, lifted = data
+    table = run_laban_corpus(lifted, tmp_path / "local", workers=1)
+    n = len(pd.read_parquet(lifted / "segments.parquet"))
+    assert len(table) == n and (table["keyframes"] > 0).all()
+    run_laban_corpus(lifted, tmp_path / "pool", workers=2)
+    run_laban_corpus(lifted, tmp_path / "ray", executor="ray", ray_address=address)
+    files = _files(tmp_path / "local")
+    assert len([f for f in files if f.startswith("scores/")]) == n
+    assert _files(tmp_path / "pool") == files and _files(tmp_path / "ray") == files
+    sid = table["segment"][0]
+    assert len(read_score(tmp_path / "local" / "scores" / f"{sid}.json")) == table["keyframes"][0]
+    laban_command(compose_config("laban", [f"input={lifted}", "segment=all", f"output={tmp_path / 'cli'}",
+                                           "executor=ray", f"ray_address={address}"]))
+    assert capsys.readouterr().out.strip().splitlines()[-1].startswith(f"wrote {tmp_path / 'cli'}: {n} scores")
+    assert {k: v for k, v in _files(tmp_path / "cli").items()} == files
+
+
+def test_gesture_clips_are_cut_the_same_on_ray(head, data):
+    """build-libraries' clip cutting (one video per task): the same clips from this process and from Ray."""
+    import numpy as np
+
+    from library_build.clips import extract_clips
+    from tgt_dataset.corpus import read_corpus
+
+    address, _ = head
+    _, _, lifted = data
+    corpus = read_corpus(lifted)
+    types = ("Imagistic", "Beat", "No-Gesture")
+    a, ra = extract_clips(corpus, types, workers=1)
+    b, rb = extract_clips(corpus, types, executor="ray", ray_address=address)
+    assert len(a) > 10 and ra == rb and [c.id for c in a] == [c.id for c in b]
+    assert len({c.segment for c in a}) > 4  # from several videos
+    for x, y in zip(a, b):
+        assert (x.segment, x.type, x.start, x.end, x.words, x.word_positions, x.missing_fraction) == \
+            (y.segment, y.type, y.start, y.end, y.words, y.word_positions, y.missing_fraction)
+        for f in ("motion", "before", "after"):
+            assert np.array_equal(getattr(x, f), getattr(y, f), equal_nan=True), f
+
+
+def test_lift_rerun_after_a_failure_redoes_only_the_missing_videos(data, tmp_path):
+    """resume=true: a video that fails stops the run and leaves the finished videos in the cache; the same
+    command again reuses them without reading their shards, lifts the rest, and gives the reference bytes."""
+    from tgt_dataset.errors import InputError
+
+    root, _, ref = data
+    corpus = tmp_path / "corpus"
+    subprocess.run(["cp", "-a", str(root / "corpus"), str(corpus)], check=True)
+    seg = pd.read_parquet(corpus / "segments.parquet")
+    videos = list(dict.fromkeys(seg["video"]))
+    bad = corpus / seg[seg["video"] == videos[2]]["pose_file"].iloc[0]
+    good = bad.read_bytes()
+    bad.write_bytes(b"not an npz")
+    out = tmp_path / "lift"
+    kw = dict(truth_dir=root / "synth" / "corpus", resume=True, threads=1)
+    with pytest.raises(InputError, match="npz"):
+        run_lift(corpus, root / "lifter", out, LiftParams(), **kw)
+    assert not out.exists()
+    [cache] = tmp_path.glob(".lift.partial-*")
+    entries = sorted(p.name for p in cache.iterdir() if not p.name.startswith("."))
+    assert len(entries) == 2 and all(any(e.startswith(f"{v}-") for v in videos[:2]) for e in entries), entries
+    # a finished video's shard made unreadable with the same size and times: only a re-read would notice
+    done = corpus / seg[seg["video"] == videos[0]]["pose_file"].iloc[0]
+    st = done.stat()
+    done.write_bytes(b"x" * st.st_size)
+    os.utime(done, ns=(st.st_atime_ns, st.st_mtime_ns))
+    bad.write_bytes(good)
+    run_lift(corpus, root / "lifter", out, LiftParams(), **kw)
+    assert _files(out) == _files(ref)
+    assert not cache.exists(), "the cache is removed once the artifact is in place"

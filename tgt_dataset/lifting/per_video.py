@@ -187,3 +187,101 @@ def lift_video(job: LiftJob, *, settings: LiftSettings) -> LiftVideoResult:
         res_all.frames[sid] = int(next(iter(streams.values())).n_frames)
         write_shard(out / "poses" / f"{sid}.npz", streams)
     return res_all
+
+
+# --- resumable cache (resume=true, the default with executor=ray) -------------------------------------------
+# As ingest's shard cache (docs/executor.md): a worker lifts a video into `<cache>/.<entry>.tmp-*`, puts the
+# video's result beside its files and renames the folder to `<cache>/<entry>/` only when the video is done, so
+# an entry is whole or absent whatever kills the worker or the driver. A rerun of the same command returns the
+# entries of videos whose input shards are unchanged (names, sizes, modification times) without reading them;
+# the stage links the entries' files into the artifact and removes the cache once the artifact is in place.
+
+CACHE_RESULT = "result.pkl"
+_CACHE_FORMAT = 1
+
+
+def cache_dir_for(out, settings: LiftSettings) -> Path:
+    """`.<out name>.partial-<key>` beside `out`; key: every input and option the lifted bytes depend on."""
+    import hashlib
+    import json
+
+    from tgt_dataset import __version__
+
+    out = Path(out).resolve()
+    w = Path(settings.lifter) / "model.pt"
+    st = w.stat() if w.exists() else None
+    key = json.dumps([settings.corpus, settings.lifter, st.st_size if st else 0, st.st_mtime_ns if st else 0,
+                      repr(settings.params), settings.stream, settings.kinect, settings.kinect_depth_m,
+                      settings.device, settings.xy_from_2d, settings.truth, settings.truth_stream,
+                      settings.threads, __version__])
+    return out.parent / f".{out.name}.partial-{hashlib.sha256(key.encode()).hexdigest()[:16]}"
+
+
+def cache_entry(cache_dir, job: LiftJob) -> Path:
+    import hashlib
+
+    safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in job.video)[:80].lstrip(".") or "video"
+    return Path(cache_dir) / f"{safe}-{hashlib.sha256(repr(job).encode()).hexdigest()[:12]}"
+
+
+def _fingerprint(job: LiftJob, settings: LiftSettings) -> str:
+    import hashlib
+
+    h = hashlib.sha256()
+    paths = [Path(settings.corpus) / rel for _, rel in job.segments]
+    paths += [Path(settings.truth) / rel for rel in job.truth_files if rel and settings.truth]
+    for p in paths:
+        try:
+            st = os.stat(p)
+            h.update(f"{p}\0{st.st_size}\0{st.st_mtime_ns}\0".encode())
+        except OSError:
+            h.update(f"{p}\0missing\0".encode())
+    return h.hexdigest()
+
+
+def lift_video_cached(job: LiftJob, *, settings: LiftSettings, cache_dir: str) -> LiftVideoResult:
+    """lift_video through the resumable cache (see above)."""
+    import pickle
+    import shutil
+    from dataclasses import replace
+
+    entry = cache_entry(cache_dir, job)
+    fp = _fingerprint(job, settings)
+    try:
+        with open(entry / CACHE_RESULT, "rb") as fh:
+            fmt, old_fp, result = pickle.load(fh)  # our own file, written below
+        if fmt == _CACHE_FORMAT and old_fp == fp and isinstance(result, LiftVideoResult):
+            return result
+    except Exception:
+        pass
+    tmp = entry.parent / f".{entry.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+    tmp.mkdir()  # not parents: the cache folder is the stage's, never recreated here
+    try:
+        (tmp / "poses").mkdir()
+        (tmp / "kinect").mkdir()
+        result = lift_video(job, settings=replace(settings, out_dir=str(tmp)))
+        with open(tmp / CACHE_RESULT, "wb") as fh:
+            pickle.dump((_CACHE_FORMAT, fp, result), fh, protocol=pickle.HIGHEST_PROTOCOL)
+        if entry.exists():  # stale (its inputs changed): replaced
+            shutil.rmtree(entry, ignore_errors=True)
+        os.replace(tmp, entry)
+        return result
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def link_entry(entry: Path, dest: Path) -> None:
+    """A finished entry's poses/ and kinect/ files into the artifact's temporary folder (hard links, copies
+    across file systems)."""
+    import shutil
+
+    for sub in ("poses", "kinect"):
+        src = entry / sub
+        if not src.is_dir() or not (dest / sub).is_dir():
+            continue
+        for f in sorted(src.iterdir()):
+            try:
+                os.link(f, dest / sub / f.name)
+            except OSError:
+                shutil.copyfile(f, dest / sub / f.name)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import logging
 import time
 from contextlib import closing
-from dataclasses import fields
+from dataclasses import fields, replace
 from functools import partial
 from pathlib import Path
 
@@ -149,7 +149,7 @@ def train_lifter_command(cfg: dict) -> None:
 
 # -- lift ---------------------------------------------------------------------------------------------------
 LIFT_KEYS = {"corpus", "lifter", "out", "stream", "kinect", "kinect_depth_m", "threads", "xy_from_2d", "truth",
-             "truth_stream", "executor", "ray_address", "gpus_per_task"} | \
+             "truth_stream", "executor", "ray_address", "gpus_per_task", "resume"} | \
     {f.name for f in fields(LiftParams)}
 
 
@@ -235,7 +235,7 @@ def run_lift(corpus_dir: Path, lifter_dir: Path, out: Path, params: LiftParams, 
              overwrite: bool = False, progress: bool = True, xy_from_2d: bool | None = None,
              truth_dir: Path | None = None, truth_stream: str = "3d", *, workers: int = 1,
              executor: str = "local", ray_address: str | None = None, threads: int = 0,
-             gpus_per_task: float = 0.0) -> pd.DataFrame:
+             gpus_per_task: float = 0.0, resume="auto") -> pd.DataFrame:
     """Lift every segment's 2D stream; write a corpus with "3d" added, report.parquet and Kinect CSVs. The
     report scores each segment against its true 3D where there is one: the corpus's own "3d" stream, or
     `truth_dir`'s `truth_stream` for the same segment id (e.g. the synthetic corpus's ground truth).
@@ -243,49 +243,85 @@ def run_lift(corpus_dir: Path, lifter_dir: Path, out: Path, params: LiftParams, 
     The videos are the unit of work (`per_video.lift_video`), mapped by the executor: `executor=local` (this
     process, or a pool of `workers`), or `ray` (docs/executor.md; `ray_address` joins a cluster). The bytes
     written do not depend on the executor or the number of workers. `gpus_per_task` > 0: on a Ray cluster
-    with GPUs each task asks for that share of one (and its worker lifts on it); without GPUs, the CPU."""
-    from tgt_dataset.executor import check_executor, iter_videos
+    with GPUs each task asks for that share of one (and its worker lifts on it); without GPUs, the CPU.
+    resume: auto (on with ray) | true | false: finished videos wait in a cache beside `out`
+    (`.<out>.partial-<key>/`) that the same command reuses after a crash; removed once `out` is in place."""
+    import shutil
 
-    from .per_video import LiftSettings, lift_video
+    from tgt_dataset.executor import check_executor
+    from tgt_dataset.ingest.stage import resume_enabled
+
+    from .per_video import LiftSettings, cache_dir_for
 
     check_executor(executor, ray_address)
+    use_cache = resume_enabled(resume, executor)
     check_can_write(out, overwrite)
     corpus = read_corpus(corpus_dir)
     truth_corpus = read_corpus(truth_dir) if truth_dir else None
     load_lifter(lifter_dir, "cpu", xy_from_2d)  # a bad lifter folder fails here, before any worker starts
     jobs = lift_jobs(corpus, truth_corpus)
-    with artifact_writer(out, "lift", inputs={"corpus": corpus.path, "lifter": lifter_dir,
-                                            **({"truth": truth_corpus.path} if truth_corpus is not None else {})},
-                         config=config or {}, overwrite=overwrite) as w:
-        (w.path / "poses").mkdir()
-        if kinect:
-            (w.path / "kinect").mkdir()
-        settings = LiftSettings(corpus=str(corpus.path.resolve()), lifter=str(Path(lifter_dir).resolve()),
-                                out_dir=str(w.path), params=params, stream=stream, kinect=kinect,
-                                kinect_depth_m=kinect_depth_m, device=device, xy_from_2d=xy_from_2d,
-                                truth=str(truth_corpus.path.resolve()) if truth_corpus is not None else None,
-                                truth_stream=truth_stream, threads=threads)
-        rows, frames = {}, {}
-        # closing(): on an error the workers are stopped before the temporary folder is removed
-        with closing(iter_videos(partial(lift_video, settings=settings), jobs, workers, desc="lift",
-                                 mp_context=_pool_context(device), executor=executor, ray_address=ray_address,
-                                 count=_lifted_frames, gpus=gpus_per_task)) as it:
-            for r in it:
-                rows.update((row["segment"], row) for row in r.rows)
-                frames.update(r.frames)
-        if not rows:
-            raise TgtError(f"{corpus.path}: no segment has a 2D pose stream {stream!r} to lift")
-        report = pd.DataFrame([rows[sid] for sid in corpus.segment_ids if sid in rows])
-        segments = corpus.segments()
-        fps = dict(zip(corpus.segments_df["id"], corpus.segments_df["fps"]))
-        w.write_table("segments", segments_frame(segments, frames, fps))
-        w.write_table("words", words_frame(segments))
-        w.write_table("gestures", gestures_frame(corpus.gestures()))
-        w.counts.update(segments=len(segments), words=sum(len(s.words) for s in segments),
-                        gestures=int(len(corpus.gestures_df)), frames=int(sum(frames.values())))
-        w.write_table("report", report)
-        w.counts.update(lifted_segments=len(report), lifted_frames=int(report["frames"].sum()),
-                        upper_body_segments=int(report["upper_body"].sum()))
+    settings = LiftSettings(corpus=str(corpus.path.resolve()), lifter=str(Path(lifter_dir).resolve()), out_dir="",
+                            params=params, stream=stream, kinect=kinect, kinect_depth_m=kinect_depth_m, device=device,
+                            xy_from_2d=xy_from_2d,
+                            truth=str(truth_corpus.path.resolve()) if truth_corpus is not None else None,
+                            truth_stream=truth_stream, threads=threads)
+    cache = cache_dir_for(out, settings) if use_cache else None
+    try:
+        with artifact_writer(out, "lift", inputs={"corpus": corpus.path, "lifter": lifter_dir,
+                                                **({"truth": truth_corpus.path} if truth_corpus is not None else {})},
+                             config=config or {}, overwrite=overwrite) as w:
+            report = _lift_into(w, corpus, jobs, replace(settings, out_dir=str(w.path)), cache, workers, executor,
+                                ray_address, gpus_per_task)
+    except BaseException:
+        if cache is not None and cache.is_dir():
+            kept = sum(1 for p in cache.iterdir() if not p.name.startswith("."))
+            if kept:
+                log.warning("%d finished video(s) kept in %s: the same command again redoes only the others",
+                            kept, cache)
+        raise
+    if cache is not None:
+        shutil.rmtree(cache, ignore_errors=True)
+    return report
+
+
+def _lift_into(w, corpus, jobs, settings, cache, workers, executor, ray_address, gpus_per_task) -> pd.DataFrame:
+    """run_lift's body: the videos lifted into the artifact writer `w` (through the cache when there is one),
+    then the tables."""
+    from tgt_dataset.executor import iter_videos
+
+    from .per_video import cache_entry, lift_video, lift_video_cached, link_entry
+
+    (w.path / "poses").mkdir()
+    if settings.kinect:
+        (w.path / "kinect").mkdir()
+    if cache is not None:
+        cache.mkdir(exist_ok=True)
+        fn = partial(lift_video_cached, settings=settings, cache_dir=str(cache))
+    else:
+        fn = partial(lift_video, settings=settings)
+    rows, frames = {}, {}
+    # closing(): on an error the workers are stopped before the temporary folder is removed
+    with closing(iter_videos(fn, jobs, workers, desc="lift", mp_context=_pool_context(settings.device),
+                             executor=executor, ray_address=ray_address, count=_lifted_frames,
+                             gpus=gpus_per_task)) as it:
+        for job, r in zip(jobs, it):
+            if cache is not None:
+                link_entry(cache_entry(cache, job), w.path)
+            rows.update((row["segment"], row) for row in r.rows)
+            frames.update(r.frames)
+    if not rows:
+        raise TgtError(f"{corpus.path}: no segment has a 2D pose stream {settings.stream!r} to lift")
+    report = pd.DataFrame([rows[sid] for sid in corpus.segment_ids if sid in rows])
+    segments = corpus.segments()
+    fps = dict(zip(corpus.segments_df["id"], corpus.segments_df["fps"]))
+    w.write_table("segments", segments_frame(segments, frames, fps))
+    w.write_table("words", words_frame(segments))
+    w.write_table("gestures", gestures_frame(corpus.gestures()))
+    w.counts.update(segments=len(segments), words=sum(len(s.words) for s in segments),
+                    gestures=int(len(corpus.gestures_df)), frames=int(sum(frames.values())))
+    w.write_table("report", report)
+    w.counts.update(lifted_segments=len(report), lifted_frames=int(report["frames"].sum()),
+                    upper_body_segments=int(report["upper_body"].sum()))
     return report
 
 
@@ -318,7 +354,7 @@ def lift_jobs(corpus, truth_corpus=None) -> list:
             for v, segs in by_video.items()]
 
 
-LIFT_RUN_KEYS = ("executor", "ray_address", "workers", "gpus_per_task")  # how it ran, not what it made
+LIFT_RUN_KEYS = ("executor", "ray_address", "workers", "gpus_per_task", "resume")  # how it ran, not what it made
 
 
 def lift_run_config(cfg: dict) -> dict:
@@ -337,7 +373,8 @@ def lift_command(cfg: dict) -> None:
                    xy_from_2d=cfg["xy_from_2d"], truth_dir=Path(cfg["truth"]) if cfg["truth"] else None,
                    truth_stream=str(cfg["truth_stream"]), workers=int(cfg.get("workers") or 1),
                    executor=str(cfg.get("executor") or "local"), ray_address=cfg.get("ray_address") or None,
-                   threads=int(cfg["threads"] or 0), gpus_per_task=float(cfg.get("gpus_per_task") or 0))
+                   threads=int(cfg["threads"] or 0), gpus_per_task=float(cfg.get("gpus_per_task") or 0),
+                   resume=cfg.get("resume", "auto"))
     reproj = rep["reprojection_px"].mean()
     line = truth_summary(rep)
     if line:

@@ -151,7 +151,11 @@ def run_laban(input, output, algorithm: str = "total", segment=None, window: int
         raise ArtifactExistsError(out)
     if src.is_dir():
         if segment is None:
-            raise TgtError(f"{src} is a directory (a corpus): pass segment=<id>")
+            raise TgtError(f"{src} is a directory (a corpus): pass segment=<id> (or segment=all and an output "
+                           "folder for every segment)")
+        if str(segment) == "all":
+            raise TgtError("segment=all scores a whole corpus: use corpus_scores.run_laban_corpus (tgt laban "
+                           "does)")
         times, positions = _corpus_frames(src, segment)
         joints = CANONICAL_JOINTS
     elif src.is_file():
@@ -176,6 +180,22 @@ def run_laban(input, output, algorithm: str = "total", segment=None, window: int
 
 def laban_command(cfg: dict) -> None:
     """Entry point of `tgt laban` (plain resolved config dict)."""
+    if str(cfg.get("segment")) == "all":  # every segment of a corpus, one video per task (corpus_scores.py)
+        from .corpus_scores import run_laban_corpus
+
+        run_keys = ("executor", "ray_address", "workers")  # how it ran: not in _stage.json
+        table = run_laban_corpus(cfg["input"], cfg["output"], algorithm=cfg.get("algorithm", "total"),
+                                 window=int(cfg.get("window", 31)), sigma=float(cfg.get("sigma", 5.0)),
+                                 body_frame=cfg.get("body_frame", "per_frame"),
+                                 format=cfg.get("format", "laban_json"),
+                                 include_first=bool(cfg.get("include_first", False)),
+                                 overwrite=bool(cfg.get("overwrite", False)), workers=int(cfg.get("workers") or 1),
+                                 executor=str(cfg.get("executor") or "local"),
+                                 ray_address=cfg.get("ray_address") or None,
+                                 config={k: v for k, v in cfg.items() if k not in run_keys})
+        print(f"wrote {cfg['output']}: {len(table)} scores, {int(table['keyframes'].sum())} keyframes over "
+              f"{int(table['frames'].sum())} frames")
+        return
     score, n = run_laban(cfg["input"], cfg["output"], algorithm=cfg.get("algorithm", "total"),
                          segment=cfg.get("segment"), window=cfg.get("window", 31), sigma=cfg.get("sigma", 5.0),
                          body_frame=cfg.get("body_frame", "per_frame"), format=cfg.get("format", "laban_json"),
