@@ -185,7 +185,7 @@ def folder_sha256(input_path, known: dict) -> str | None:
     root = os.path.abspath(input_path)
     if not os.path.isdir(root) or os.path.isfile(os.path.join(root, STAGE_FILE)):
         return None
-    files = {}
+    keys: list[str] = []
 
     # the same files as provenance.file_manifest: every file under root (symlinks to files followed),
     # symlinked folders not entered; scandir's cached types spare a stat per file
@@ -196,11 +196,22 @@ def folder_sha256(input_path, known: dict) -> str | None:
             if e.is_dir(follow_symlinks=False):
                 walk(e.path, prefix + e.name + "/")
             elif e.name != STAGE_FILE and e.is_file():
-                key = prefix + e.name
-                files[key] = known.pop(key, None) or sha256_file(Path(e.path))
+                keys.append(prefix + e.name)
 
     walk(root, "")
-    return hashlib.sha256(json.dumps(files, sort_keys=True).encode()).hexdigest()
+    # sha256 of json.dumps({file: sha256}, sort_keys=True), fed to the hash a block of files at a time instead
+    # of building the table and its text (both as large as the file list)
+    h = hashlib.sha256(b"{")
+    keys.sort()
+    dumps = json.dumps
+    for lo in range(0, len(keys), 4096):
+        block = []
+        for key in keys[lo:lo + 4096]:
+            digest = known.pop(key, None) or sha256_file(Path(root) / key)
+            block.append(f"{dumps(key)}: {dumps(digest)}")
+        h.update(((", " if lo else "") + ", ".join(block)).encode())
+    h.update(b"}")
+    return h.hexdigest()
 
 
 def _write(w, results, source: str, input_path, params: IngestParams) -> IngestSummary:
