@@ -23,7 +23,7 @@ import pandas as pd
 from tgt_dataset.artifacts import artifact_writer, check_can_write
 from tgt_dataset.corpus import gestures_frame, segments_frame, words_frame
 from tgt_dataset.errors import TgtError
-from tgt_dataset.executor import check_executor, iter_videos
+from tgt_dataset.executor import check_executor, iter_videos, resume_cache
 from tgt_dataset.provenance import STAGE_FILE, sha256_file
 
 from .clean import CleanParams, ClipThresholds
@@ -77,7 +77,7 @@ def ingest(source: str, input_path, out, params: IngestParams, *, workers: int =
     jobs = adapter(source).list_jobs(input_path, params)
     log.info("%s: %d job(s) from %s", source, len(jobs), input_path)
     cache = shard_cache_dir(out, source, input_path, params) if use_cache else None
-    try:
+    with resume_cache(cache):
         with artifact_writer(out, "ingest", inputs=inputs, config=config or {}, overwrite=overwrite) as w:
             if cache is not None:
                 cache.mkdir(exist_ok=True)
@@ -103,15 +103,6 @@ def ingest(source: str, input_path, out, params: IngestParams, *, workers: int =
             digest = folder_sha256(input_path, hashes.known)
             if digest is not None:
                 w.input_sha256["input"] = digest
-    except BaseException:
-        if cache is not None and cache.is_dir():
-            kept = sum(1 for p in cache.iterdir() if not p.name.startswith("."))
-            if kept:
-                log.warning("%d finished video(s) kept in %s: the same command again redoes only the others",
-                            kept, cache)
-        raise
-    if cache is not None:
-        shutil.rmtree(cache, ignore_errors=True)
     return summary
 
 

@@ -246,9 +246,8 @@ def run_lift(corpus_dir: Path, lifter_dir: Path, out: Path, params: LiftParams, 
     with GPUs each task asks for that share of one (and its worker lifts on it); without GPUs, the CPU.
     resume: auto (on with ray) | true | false: finished videos wait in a cache beside `out`
     (`.<out>.partial-<key>/`) that the same command reuses after a crash; removed once `out` is in place."""
-    import shutil
 
-    from tgt_dataset.executor import check_executor
+    from tgt_dataset.executor import check_executor, resume_cache
     from tgt_dataset.ingest.stage import resume_enabled
 
     from .per_video import LiftSettings, cache_dir_for
@@ -266,21 +265,12 @@ def run_lift(corpus_dir: Path, lifter_dir: Path, out: Path, params: LiftParams, 
                             truth=str(truth_corpus.path.resolve()) if truth_corpus is not None else None,
                             truth_stream=truth_stream, threads=threads)
     cache = cache_dir_for(out, settings) if use_cache else None
-    try:
+    with resume_cache(cache):
         with artifact_writer(out, "lift", inputs={"corpus": corpus.path, "lifter": lifter_dir,
                                                 **({"truth": truth_corpus.path} if truth_corpus is not None else {})},
                              config=config or {}, overwrite=overwrite) as w:
             report = _lift_into(w, corpus, jobs, replace(settings, out_dir=str(w.path)), cache, workers, executor,
                                 ray_address, gpus_per_task)
-    except BaseException:
-        if cache is not None and cache.is_dir():
-            kept = sum(1 for p in cache.iterdir() if not p.name.startswith("."))
-            if kept:
-                log.warning("%d finished video(s) kept in %s: the same command again redoes only the others",
-                            kept, cache)
-        raise
-    if cache is not None:
-        shutil.rmtree(cache, ignore_errors=True)
     return report
 
 
