@@ -128,6 +128,27 @@ def match_keyframes(src: np.ndarray, n_src: int, dst: np.ndarray, n_dst: int) ->
     return (short, sel) if flip else (sel, short)
 
 
+def limit_speedup(src: np.ndarray, n_src: int, dst: np.ndarray, n_dst: int, max_speedup: float
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Drop keyframe pairs (left to right) whose piece of motion would play more than `max_speedup` times
+    faster than it was recorded: a beat that cannot follow audio keyframes that close hits fewer of them. The
+    last piece (to the end of both) is checked too, dropping pairs from the right."""
+    src, dst = np.asarray(src, dtype=np.int64), np.asarray(dst, dtype=np.int64)
+    if max_speedup <= 0 or src.size == 0:
+        return src, dst
+    keep, s0, d0 = [], 0, 0
+    for s, d in zip(src, dst):
+        if d > d0 and (s - s0) <= max_speedup * (d - d0):
+            keep.append((s, d))
+            s0, d0 = s, d
+    while keep and (n_src - 1 - keep[-1][0]) > max_speedup * max(n_dst - 1 - keep[-1][1], 1):
+        keep.pop()
+    if not keep:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    a = np.array(keep, dtype=np.int64)
+    return a[:, 0], a[:, 1]
+
+
 class BeatLibrary:
     """Beat gestures indexed by keyframe count. Load with BeatLibrary.load(dir) or library.load_libraries."""
 
@@ -174,10 +195,11 @@ class BeatLibrary:
         cands = [c for c in (j - 1, j) if lo <= c < hi]
         return min(cands, key=lambda c: (abs(int(self.lengths[c]) - int(n_frames)), c))
 
-    def query(self, audio_keyframes, n_frames: int, shorten: str = "drop") -> Retrieval:
+    def query(self, audio_keyframes, n_frames: int, shorten: str = "drop", max_speedup: float = 0.0) -> Retrieval:
         """audio_keyframes: increasing frame indices (at the library fps) in [0, n_frames) -> the warped gesture,
         n_frames long, whose motion keyframes sit on the audio keyframes. shorten: how a piece that gets shorter
-        is played (drop: evenly spaced original frames, the authors'; interpolate: resampled)."""
+        is played (drop: evenly spaced original frames, the authors'; interpolate: resampled). max_speedup > 0:
+        keyframe pairs that would play a piece faster than that are not used (limit_speedup; 0: the authors')."""
         akf = np.asarray(audio_keyframes, dtype=np.int64).reshape(-1)
         n_frames = int(n_frames)
         if n_frames < 1:
@@ -187,6 +209,7 @@ class BeatLibrary:
         i = self.select(akf.size, n_frames)
         motion = self.motion(i)
         src, dst = match_keyframes(self.keyframes[i], motion.shape[0], akf, n_frames)
+        src, dst = limit_speedup(src, motion.shape[0], dst, n_frames, max_speedup)
         if src.size:
             out = warp_to_keyframes(motion, src, dst, n_out=n_frames, shorten=shorten)
         else:

@@ -54,6 +54,8 @@ class GeneratorConfig:
     stroke_align: bool = True  # put each imagistic gesture's stroke (its motion-energy peak) on its word
     rest_pause_s: float = 1.0  # silent pauses at least this long go to rest (no-gesture motion); 0: never
     no_gesture: str = "hold"  # hold: a no-gesture span holds its retrieved entry's median pose | motion: plays it
+    beat_max_speedup: float = 2.0  # a beat's motion plays at most this much faster than recorded: audio keyframes
+    #   closer than that are not all hit (0: every matched keyframe, the authors')
     beat_shorten: str = "interpolate"  # a beat gesture squeezed onto closer audio keyframes: interpolate (resampled)
     #   | drop (evenly spaced original frames, the authors': uneven frame steps, more jerk)
     torso_sigma: float = 100.0  # Gaussian smoothing of the torso joints (pelvis, spine, neck, head, shoulders,
@@ -70,7 +72,7 @@ PRESETS = {
     "default": {},
     "paper": {"window": 5, "sample": "cluster", "imagistic_words": "top", "stroke_align": False, "join": "linear",
               "blend": 7, "smooth_sigma": 0.0, "rest_pause_s": 0.0, "no_gesture": "motion", "torso_sigma": 0.0,
-              "beat_shorten": "drop"},
+              "beat_shorten": "drop", "beat_max_speedup": 0.0},
 }
 
 
@@ -521,7 +523,7 @@ class Generator:
                                      stroke_frame=lo + at, **self._imagistic_detail(r, p, text, scores)))
             elif typ == "Beat" and self.libraries.has("beat"):
                 local = akf[(akf >= f0) & (akf < f1)] - f0
-                r = self.libraries.beat.query(local, n, shorten=cfg.beat_shorten)
+                r = self.libraries.beat.query(local, n, shorten=cfg.beat_shorten, max_speedup=cfg.beat_max_speedup)
                 parts.append(r.motion)
                 plan.append(dict(base, library="beat", entry_id=r.entry_id, audio_keyframes=(local + f0).tolist(),
                                  motion_keyframes=(np.asarray(r.keyframes) + f0).tolist()))

@@ -2,7 +2,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from library_build.beat import BeatLibrary, beat_keyframes, build_beat_library, match_keyframes
+from library_build.beat import BeatLibrary, beat_keyframes, build_beat_library, limit_speedup, match_keyframes
 from library_build.clips import GestureClip
 from library_build.store import MotionStore, pack_motions
 from tgt_dataset.errors import TgtError
@@ -99,3 +99,18 @@ def test_unsorted_table_is_indexed_on_load(factory):
         assert lib.motion(i).shape[0] == lib.lengths[i]
     assert list(lib.counts) == sorted(lib.counts)
     assert isinstance(lib.entries, pd.DataFrame)
+
+
+def test_limit_speedup_drops_keyframes_a_beat_cannot_reach_in_time():
+    # motion keyframes 10, 20, 30 of a 40-frame beat; audio keyframes 12, 14, 30 of a 40-frame span: the piece
+    # 10 -> 20 would play in 2 frames (5x faster) and is not used; 10 and 30 still land exactly
+    src, dst = limit_speedup(np.array([10, 20, 30]), 40, np.array([12, 14, 30]), 40, max_speedup=2.0)
+    assert src.tolist() == [10, 30] and dst.tolist() == [12, 30]
+    s0 = np.concatenate([[0], src, [39]])
+    d0 = np.concatenate([[0], dst, [39]])
+    assert (np.diff(s0) <= 2.0 * np.diff(d0)).all()
+    # a last piece squeezed too hard drops pairs from the right; 0 leaves the authors' pairing alone
+    src, dst = limit_speedup(np.array([5, 20]), 40, np.array([5, 35]), 40, max_speedup=2.0)
+    assert src.tolist() == [5] and dst.tolist() == [5]
+    same = limit_speedup(np.array([10, 20, 30]), 40, np.array([12, 14, 30]), 40, max_speedup=0.0)
+    assert [a.tolist() for a in same] == [[10, 20, 30], [12, 14, 30]]
