@@ -20,6 +20,7 @@ rest_pause_s: null
 torso_sigma: null
 no_gesture: null
 beat_shorten: null
+beat_max_speedup: null
 conditions: [text, speech]               # text: held-out text through the TTS; speech: the clips' own speech
 libraries: ${work}/libraries
 classifier: ${work}/models/classifier

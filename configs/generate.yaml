@@ -24,6 +24,7 @@ rest_pause_s: null                       # silent pauses this long go to rest (n
 torso_sigma: null                        # extra Gaussian smoothing of the torso joints, frames (null: preset's, 100 / 0)
 no_gesture: null                         # hold (the entry's median pose) | motion (null: the preset's, hold / motion)
 beat_shorten: null                       # interpolate | drop: how a beat squeezed onto its audio keyframes plays (null: the preset's, interpolate / drop)
+beat_max_speedup: null                   # a beat plays at most this much faster than recorded (null: the preset's, 2.0 / 0 = off)
 rest_frames: 12                          # frames to return to rest at the end
 video: true                              # stick-figure MP4 with the audio
 recording: true                          # rerun .rrd with motion, audio, words and types

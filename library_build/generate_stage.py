@@ -139,7 +139,8 @@ def config_from(cfg: dict) -> GeneratorConfig:
     """The generator settings of a command's config: `preset` (default | paper), then any of its keys given
     (blend, smooth_sigma, rest_frames, window, sample; null keeps the preset's value)."""
     keys = {"blend": int, "smooth_sigma": float, "rest_frames": int, "window": int, "sample": str, "join": str,
-            "rest_pause_s": float, "torso_sigma": float, "no_gesture": str, "beat_shorten": str}
+            "rest_pause_s": float, "torso_sigma": float, "no_gesture": str, "beat_shorten": str,
+            "beat_max_speedup": float}
     over = {k: f(cfg[k]) for k, f in keys.items() if cfg.get(k) not in (None, "", "null", "auto")}
     return GeneratorConfig.preset_config(str(cfg.get("preset") or "default"), fps=float(cfg.get("fps", 25)), **over)
 
