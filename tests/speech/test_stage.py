@@ -32,7 +32,7 @@ def test_config_composes_with_hydra():
     from tgt_dataset.cli import compose_config
     c = compose_config("tts", ["text=hi"])
     assert {k: c[k] for k in ("text", "out", "voice", "rate_wpm", "pitch")} == \
-        {"text": "hi", "out": "speech.wav", "voice": "en-us", "rate_wpm": 160, "pitch": 50}
+        {"text": "hi", "out": "speech.wav", "voice": "en-us", "rate_wpm": 135, "pitch": 50}
 
 
 @needs_espeak

@@ -61,7 +61,7 @@ class EspeakTTS:
     rate_wpm: 80..450 words per minute; pitch: 0..100 (50 normal)."""
 
     voice: str = "en-us"
-    rate_wpm: int = 160
+    rate_wpm: int = 135  # without pauses: about 160-168 words a minute on transcripts, the speakers' rate
     pitch: int = 50
 
     def synthesize(self, text: str) -> Speech:
