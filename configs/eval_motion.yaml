@@ -4,7 +4,7 @@ defaults:
 corpus: ${work}/heldout/corpus           # ground-truth 3D of clips no model saw (`tgt demo` makes it: another seed)
 audio_dir: ${work}/heldout/audio         # the clips' own speech: <video>.wav, cut to each clip
 split: all                               # test | val | train | all (every segment of `corpus`)
-max_segments: 20                         # 0: every segment of the split
+max_segments: 0                          # 0: every segment of the split (20 clips gave ratios 10-20 % off the 48-clip ones)
 systems: [ground_truth, noise_floor, ours, ours_paper, random, robot]
                                          # noise_floor: training truth scored against the held-out truth
                                          # ours: the default preset; ours_paper: preset=paper (the authors')
