@@ -30,15 +30,12 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import os
-import shutil
 import signal
 import sys
 import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor
-from contextlib import contextmanager
-from pathlib import Path
 
 from tqdm import tqdm
 
@@ -94,23 +91,6 @@ class _Progress:
 
     def close(self) -> None:
         self.bar.close()
-
-
-@contextmanager
-def resume_cache(cache: Path | None):
-    """The shard cache of a resumable run (None: no cache): kept when the run fails, with a warning that says how
-    many videos a rerun will not redo; removed once the run has succeeded."""
-    try:
-        yield cache
-    except BaseException:
-        if cache is not None and cache.is_dir():
-            kept = sum(1 for p in cache.iterdir() if not p.name.startswith("."))
-            if kept:
-                log.warning("%d finished video(s) kept in %s: the same command again redoes only the others",
-                            kept, cache)
-        raise
-    if cache is not None:
-        shutil.rmtree(cache, ignore_errors=True)
 
 
 def check_executor(executor: str, ray_address: str | None = None) -> None:

@@ -11,10 +11,7 @@ from __future__ import annotations
 import hashlib
 import logging
 import os
-import pickle
-import shutil
 import traceback
-import uuid
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -24,6 +21,7 @@ from tgt_dataset.artifacts import save_npz
 from tgt_dataset.corpus import pose_arrays
 from tgt_dataset.errors import TgtError
 from tgt_dataset.records import GestureAnnotation, PoseSequence, Segment
+from tgt_dataset.shard_cache import entry_path, run_into_entry
 
 from .audio import read_audio, write_wav
 from .skeleton_store import skeleton_record
@@ -177,15 +175,9 @@ def run_job(job: Job, *, params: IngestParams, out_dir: str) -> JobResult:
 # of videos already done and returns their results without reading the video again (when its files are
 # unchanged: same names, sizes and modification times). The stage links the entries' files into the artifact.
 
-CACHE_RESULT = "result.pkl"
-_CACHE_FORMAT = 1
-
-
 def cache_entry(cache_dir, job: Job) -> Path:
     """The folder of one job's finished output in the shard cache."""
-    safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in job.video)[:80].lstrip(".") or "video"
-    key = hashlib.sha256(repr((job.source, job.video, job.inputs)).encode()).hexdigest()[:12]
-    return Path(cache_dir) / f"{safe}-{key}"
+    return entry_path(cache_dir, job.video, repr((job.source, job.video, job.inputs)))
 
 
 def job_fingerprint(job: Job) -> str:
@@ -210,39 +202,9 @@ def job_fingerprint(job: Job) -> str:
     return h.hexdigest()
 
 
-def load_cached(entry: Path, fingerprint: str) -> JobResult | None:
-    """The JobResult of a finished entry, or None when there is none or it is stale or unreadable."""
-    f = entry / CACHE_RESULT
-    if not f.is_file():
-        return None
-    try:
-        with open(f, "rb") as fh:
-            fmt, fp, result = pickle.load(fh)  # our own file, written by run_job_cached
-    except Exception:
-        return None
-    return result if fmt == _CACHE_FORMAT and fp == fingerprint and isinstance(result, JobResult) else None
-
-
 def run_job_cached(job: Job, *, params: IngestParams, cache_dir: str) -> JobResult:
     """run_job, through the resumable shard cache (see above). Failed videos are not cached: a rerun retries
     them."""
-    entry = cache_entry(cache_dir, job)
-    fp = job_fingerprint(job)
-    done = load_cached(entry, fp)
-    if done is not None:
-        return done
-    tmp = entry.parent / f".{entry.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
-    tmp.mkdir()  # not parents: the cache folder is the stage's, never recreated here
-    try:
-        result = run_job(job, params=params, out_dir=str(tmp))
-        if result.error:
-            return result
-        with open(tmp / CACHE_RESULT, "wb") as fh:
-            pickle.dump((_CACHE_FORMAT, fp, result), fh, protocol=pickle.HIGHEST_PROTOCOL)
-        if entry.exists():  # stale (its files changed): replaced
-            shutil.rmtree(entry, ignore_errors=True)
-        os.replace(tmp, entry)
-        return result
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
+    return run_into_entry(cache_entry(cache_dir, job), job_fingerprint(job), JobResult,
+                          lambda tmp: run_job(job, params=params, out_dir=str(tmp)),
+                          keep=lambda result: not result.error)

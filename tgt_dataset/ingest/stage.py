@@ -23,7 +23,8 @@ import pandas as pd
 from tgt_dataset.artifacts import artifact_writer, check_can_write
 from tgt_dataset.corpus import gestures_frame, segments_frame, words_frame
 from tgt_dataset.errors import TgtError
-from tgt_dataset.executor import check_executor, iter_videos, resume_cache
+from tgt_dataset.executor import check_executor, iter_videos
+from tgt_dataset.shard_cache import resume_cache
 from tgt_dataset.provenance import STAGE_FILE, sha256_file
 
 from .clean import CleanParams, ClipThresholds

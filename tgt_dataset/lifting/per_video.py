@@ -27,6 +27,7 @@ from tgt_dataset.artifacts import load_npz, save_npz
 from tgt_dataset.corpus import pose_arrays, pose_from_arrays
 from tgt_dataset.errors import TgtError
 from tgt_dataset.records import PoseSequence
+from tgt_dataset.shard_cache import entry_path, run_into_entry
 
 INPUT_STREAM_KEPT_AS = "3d_input"  # a 3D stream already in the corpus is kept under this name
 
@@ -196,10 +197,6 @@ def lift_video(job: LiftJob, *, settings: LiftSettings) -> LiftVideoResult:
 # entries of videos whose input shards are unchanged (names, sizes, modification times) without reading them;
 # the stage links the entries' files into the artifact and removes the cache once the artifact is in place.
 
-CACHE_RESULT = "result.pkl"
-_CACHE_FORMAT = 1
-
-
 def cache_dir_for(out, settings: LiftSettings) -> Path:
     """`.<out name>.partial-<key>` beside `out`; key: every input and option the lifted bytes depend on."""
     import hashlib
@@ -218,10 +215,7 @@ def cache_dir_for(out, settings: LiftSettings) -> Path:
 
 
 def cache_entry(cache_dir, job: LiftJob) -> Path:
-    import hashlib
-
-    safe = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in job.video)[:80].lstrip(".") or "video"
-    return Path(cache_dir) / f"{safe}-{hashlib.sha256(repr(job).encode()).hexdigest()[:12]}"
+    return entry_path(cache_dir, job.video, repr(job))
 
 
 def _fingerprint(job: LiftJob, settings: LiftSettings) -> str:
@@ -241,34 +235,14 @@ def _fingerprint(job: LiftJob, settings: LiftSettings) -> str:
 
 def lift_video_cached(job: LiftJob, *, settings: LiftSettings, cache_dir: str) -> LiftVideoResult:
     """lift_video through the resumable cache (see above)."""
-    import pickle
-    import shutil
     from dataclasses import replace
 
-    entry = cache_entry(cache_dir, job)
-    fp = _fingerprint(job, settings)
-    try:
-        with open(entry / CACHE_RESULT, "rb") as fh:
-            fmt, old_fp, result = pickle.load(fh)  # our own file, written below
-        if fmt == _CACHE_FORMAT and old_fp == fp and isinstance(result, LiftVideoResult):
-            return result
-    except Exception:
-        pass
-    tmp = entry.parent / f".{entry.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:8]}"
-    tmp.mkdir()  # not parents: the cache folder is the stage's, never recreated here
-    try:
+    def work(tmp: Path) -> LiftVideoResult:
         (tmp / "poses").mkdir()
         (tmp / "kinect").mkdir()
-        result = lift_video(job, settings=replace(settings, out_dir=str(tmp)))
-        with open(tmp / CACHE_RESULT, "wb") as fh:
-            pickle.dump((_CACHE_FORMAT, fp, result), fh, protocol=pickle.HIGHEST_PROTOCOL)
-        if entry.exists():  # stale (its inputs changed): replaced
-            shutil.rmtree(entry, ignore_errors=True)
-        os.replace(tmp, entry)
-        return result
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
+        return lift_video(job, settings=replace(settings, out_dir=str(tmp)))
+
+    return run_into_entry(cache_entry(cache_dir, job), _fingerprint(job, settings), LiftVideoResult, work)
 
 
 def link_entry(entry: Path, dest: Path) -> None:

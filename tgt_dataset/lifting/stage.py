@@ -247,7 +247,8 @@ def run_lift(corpus_dir: Path, lifter_dir: Path, out: Path, params: LiftParams, 
     resume: auto (on with ray) | true | false: finished videos wait in a cache beside `out`
     (`.<out>.partial-<key>/`) that the same command reuses after a crash; removed once `out` is in place."""
 
-    from tgt_dataset.executor import check_executor, resume_cache
+    from tgt_dataset.executor import check_executor
+    from tgt_dataset.shard_cache import resume_cache
     from tgt_dataset.ingest.stage import resume_enabled
 
     from .per_video import LiftSettings, cache_dir_for
