@@ -60,6 +60,9 @@ def _stop_pool(pool: ProcessPoolExecutor) -> None:
     """Cancel what has not started, end the processes that run, and wait (briefly) until they are gone."""
     # ProcessPoolExecutor has no public way to stop running calls; its process table is stable in CPython
     procs = list((getattr(pool, "_processes", None) or {}).values())
+    # shutdown() drops the pool's references to these: take them first
+    result_queue = getattr(pool, "_result_queue", None)
+    manager = getattr(pool, "_executor_manager_thread", None)
     pool.shutdown(wait=False, cancel_futures=True)
     for p in procs:
         if p.is_alive():
@@ -69,6 +72,21 @@ def _stop_pool(pool: ProcessPoolExecutor) -> None:
         if p.is_alive():
             p.kill()
             p.join(_JOIN_TIMEOUT_S)
+    _unblock_manager_thread(result_queue, manager)
+
+
+def _unblock_manager_thread(result_queue, manager) -> None:
+    """A worker killed while it wrote a result leaves half a message in the result pipe; the pool's manager
+    thread then waits in recv() for the rest, and the interpreter's exit, which joins that thread, hangs for
+    ever (seen once in 30 `kill PID` runs of ingest). With the workers gone this process holds the pipe's only
+    write end: closing it turns the wait into end-of-file, which the thread treats as a broken pool and ends."""
+    writer = getattr(result_queue, "_writer", None)
+    if writer is not None and not writer.closed:
+        writer.close()
+    if manager is not None:
+        manager.join(_JOIN_TIMEOUT_S)
+        if manager.is_alive():
+            log.debug("the process pool's manager thread did not end within %.0f s", _JOIN_TIMEOUT_S)
 
 
 class _Progress:
