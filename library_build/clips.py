@@ -219,7 +219,7 @@ def cut_video(job: CutJob, *, settings: CutSettings) -> dict[str, tuple[list, li
 
     from tgt_dataset.artifacts import load_npz
     from tgt_dataset.corpus import pose_from_arrays
-    from tgt_dataset.ingest.skeleton_store import register_corpus_skeletons
+    from tgt_dataset.skeleton_store import register_corpus_skeletons
 
     register_corpus_skeletons(settings.corpus)
     stream, fps, context = settings.stream, settings.fps, settings.context

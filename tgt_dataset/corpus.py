@@ -117,7 +117,7 @@ class Corpus:
     def __init__(self, path):
         self.path = Path(path)
         self.stage = read_stage(self.path)
-        from .ingest.skeleton_store import register_corpus_skeletons
+        from .skeleton_store import register_corpus_skeletons
 
         register_corpus_skeletons(self.path)  # BVH rigs and other skeletons defined at ingest
         self.segments_df = read_table(self.path / "segments.parquet", SEGMENT_COLUMNS)

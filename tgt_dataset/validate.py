@@ -39,7 +39,7 @@ def validate_artifact(path) -> list[str]:
 
 
 def _corpus_problems(corpus, pose_from_arrays) -> list[str]:
-    from .ingest.skeleton_store import register_corpus_skeletons
+    from .skeleton_store import register_corpus_skeletons
 
     out = []
     try:

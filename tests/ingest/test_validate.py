@@ -42,7 +42,7 @@ def test_bvh_skeleton_travels_with_the_corpus(real, tmp_path):
     ingest("bvh", real / "mocap" / "dme_blender_example.bvh", out, IngestParams("bvh"))
     code = ("import sys; from tgt_dataset.validate import validate_artifact; "
             "from tgt_dataset.corpus import read_corpus; "
-            "from tgt_dataset.ingest.skeleton_store import register_corpus_skeletons; "
+            "from tgt_dataset.skeleton_store import register_corpus_skeletons; "
             "from tgt_dataset.skeletons import to_canonical; "
             f"p = validate_artifact({str(out)!r}); assert p == [], p; "
             f"c = read_corpus({str(out)!r}); register_corpus_skeletons(c.path); "

@@ -24,7 +24,7 @@ from tgt_dataset.records import GestureAnnotation, PoseSequence, Segment
 from tgt_dataset.shard_cache import entry_path, run_into_entry
 
 from .audio import read_audio, write_wav
-from .skeleton_store import skeleton_record
+from tgt_dataset.skeleton_store import skeleton_record
 from .clean import clean_positions, clip_filters, interpolate_gaps
 from .common import Clip, IngestParams, Job
 

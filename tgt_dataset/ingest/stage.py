@@ -31,7 +31,7 @@ from .clean import CleanParams, ClipThresholds
 from .common import SOURCES, IngestParams
 from .process import JobResult, cache_entry, run_job, run_job_cached
 from .report import report_frame, report_markdown, report_rows
-from .skeleton_store import SKELETONS_FILE
+from tgt_dataset.skeleton_store import SKELETONS_FILE
 from .sources import adapter
 
 log = logging.getLogger(__name__)

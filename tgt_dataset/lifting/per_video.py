@@ -91,7 +91,7 @@ def _lifter(settings: LiftSettings):
 
 def _register(corpus_dir: str) -> None:
     """Skeletons the corpora define (BVH rigs of a truth stream), once per process."""
-    from tgt_dataset.ingest.skeleton_store import register_corpus_skeletons
+    from tgt_dataset.skeleton_store import register_corpus_skeletons
 
     if corpus_dir and corpus_dir not in _REGISTERED:
         register_corpus_skeletons(corpus_dir)

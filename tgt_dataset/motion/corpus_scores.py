@@ -48,7 +48,7 @@ def score_video(job: ScoreJob, *, settings: ScoreSettings) -> list[dict]:
     """Score every segment of one video that has the 3D stream; rows for scores.parquet."""
     from tgt_dataset.artifacts import load_npz
     from tgt_dataset.corpus import pose_from_arrays
-    from tgt_dataset.ingest.skeleton_store import register_corpus_skeletons
+    from tgt_dataset.skeleton_store import register_corpus_skeletons
 
     from .laban import CANONICAL_JOINTS
     from .scores import write_score
