@@ -125,7 +125,7 @@ __INSTRUCTIONS__
 <pre id="local-output" hidden></pre>
 """
 
-# Shared with the rating study's page (library_build/study/page.py): the answer, as JSON in the hidden field `fieldId`,
+# Shared with the rating study's page (evaluation/study/page.py): the answer, as JSON in the hidden field `fieldId`,
 # is posted to MTurk's externalSubmit when the page was opened with turkSubmitTo, refused in preview, and shown on
 # the page in local use (no turkSubmitTo). Needs the page's $, param and message and #assignmentId, #hit-form,
 # #local-output.

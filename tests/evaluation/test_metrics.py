@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from library_build.evaluation import metrics as M
-from library_build.evaluation.fgd import FGDConfig, FGDModel, train_autoencoder, windows
+from evaluation import metrics as M
+from evaluation.fgd import FGDConfig, FGDModel, train_autoencoder, windows
 from tgt_dataset.skeletons import CANONICAL
 
 
@@ -86,7 +86,7 @@ def test_fgd_autoencoder_separates_distributions(tmp_path):
 
 
 def test_on_body_keeps_the_arms_and_drops_the_torso():
-    from library_build.evaluation.stage import on_body
+    from evaluation.stage import on_body
     from tgt_dataset.skeletons import CANONICAL
 
     rng = np.random.default_rng(0)

@@ -19,7 +19,7 @@ WORDS = "we built a big wall".split()
 
 def lifelike(n: int, amplitude: float, freq: float, phase: float) -> np.ndarray:
     """(n, 13, 3) canonical upper body at rest with both forearms swinging."""
-    from library_build.study.render import figure_bone_lengths
+    from evaluation.study.render import figure_bone_lengths
     from library_build.generate import rest_pose
 
     rest = rest_pose(figure_bone_lengths())

@@ -7,9 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from library_build.study.analysis import (analyze_pairwise, analyze_parallel, beats_matrix, bootstrap_median_ci, holm,
+from evaluation.study.analysis import (analyze_pairwise, analyze_parallel, beats_matrix, bootstrap_median_ci, holm,
                                        simulated_parallel_studies, wilcoxon_pairs)
-from library_build.study.simulate import RaterParams
+from evaluation.study.simulate import RaterParams
 
 
 def test_holm_matches_the_definition():

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from library_build.study.render import (FIGURE_BONES, Camera, fit_frames, figure_bone_lengths, on_figure,
+from evaluation.study.render import (FIGURE_BONES, Camera, fit_frames, figure_bone_lengths, on_figure,
                                      render_body_frames)
 from tgt_dataset.skeletons import CANONICAL
 

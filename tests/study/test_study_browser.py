@@ -12,10 +12,10 @@ from pathlib import Path
 
 import pytest
 
-from library_build.study.design import CheckParams, build_design
-from library_build.study.export import session_pages
-from library_build.study.page import render_page, safe_json
-from library_build.study.results import import_study
+from evaluation.study.design import CheckParams, build_design
+from evaluation.study.export import session_pages
+from evaluation.study.page import render_page, safe_json
+from evaluation.study.results import import_study
 from annotation.workers import FilterParams
 
 from tests.annotation.test_hit_browser import _driver, _Server, _wait_for

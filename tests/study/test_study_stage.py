@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from library_build.study.design import CheckParams, build_design
+from evaluation.study.design import CheckParams, build_design
 from tgt_dataset.cli import main, run
 
 from .conftest import export_args
@@ -134,8 +134,8 @@ def test_pairwise_study(study_inputs, tmp_path, capsys):
 
 
 def test_import_flags_broken_answers(parallel_study, tmp_path):
-    from library_build.study.results import import_study
-    from library_build.study.stage import read_key
+    from evaluation.study.results import import_study
+    from evaluation.study.stage import read_key
     from annotation.workers import FilterParams
 
     key = read_key(parallel_study)

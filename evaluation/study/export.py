@@ -44,7 +44,7 @@ def input_csv(key: dict, media_base_url: str) -> str:
 
 
 def mean_arm_angular_velocity(motion: np.ndarray, fps: float) -> float:
-    from library_build.evaluation.metrics import arm_angular_velocity
+    from evaluation.metrics import arm_angular_velocity
 
     return float(np.mean(arm_angular_velocity(motion, fps))) if len(motion) > 1 else float("nan")
 

@@ -1,6 +1,6 @@
 """The motions a study compares: per speech item (a held-out corpus segment, or a text) and per system.
 
-Systems are produced the way `tgt eval motion` produces them (library_build/evaluation/stage.py): the
+Systems are produced the way `tgt eval motion` produces them (evaluation/stage.py): the
 segment's true 3D for `ground_truth`; the generator (load_generator) on the segment's own speech for `ours`,
 `ours_paper` (preset=paper), `random` and `robot`, after the same held-out check (no library or model may have
 seen a studied segment). Any other system is `name=<folder>`: `tgt generate` outputs, one per item, in
@@ -75,7 +75,7 @@ def parse_systems(values) -> list[SystemSpec]:
 
 def corpus_items(corpus, audio_dir, split: str, n: int, seed: int) -> list:
     """n held-out segments (seeded choice, in corpus order) that have 3D motion and their own speech."""
-    from library_build.evaluation.stage import eval_segments, segment_speech
+    from evaluation.stage import eval_segments, segment_speech
 
     segs = eval_segments(corpus, split, 0)
     with_speech = [s for s in segs if audio_dir and (Path(audio_dir) / f"{s.video}.wav").is_file()]

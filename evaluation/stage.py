@@ -10,13 +10,13 @@ from pathlib import Path
 
 import numpy as np
 
+from library_build.heldout import SEGMENTS_FILE, check_held_out, segment_record
 from tgt_dataset.artifacts import artifact_writer, read_stage
 from tgt_dataset.corpus import read_corpus
 from tgt_dataset.errors import TgtError
 from tgt_dataset.provenance import sha256_input
 
 from . import metrics as M
-from ..heldout import SEGMENTS_FILE, check_held_out, segment_record
 from .fgd import FGDConfig, FGDModel, train_autoencoder
 
 log = logging.getLogger(__name__)
@@ -146,7 +146,7 @@ def eval_segments(corpus, split: str, max_segments: int) -> list:
 def noise_floor_motions(cfg: dict, n: int, seed: int, evaluated_keys: set[str]) -> tuple[list[np.ndarray], str]:
     """Training truth for the noise-floor row: n clips (seeded) of `noise_floor_corpus` (default: the corpus the
     FGD autoencoder was trained on, its training segments), none of them an evaluated segment."""
-    from ..heldout import corpus_keys
+    from library_build.heldout import corpus_keys
 
     path, ids = cfg.get("noise_floor_corpus"), None
     if not path and cfg.get("fgd_ae") and (Path(cfg["fgd_ae"]) / SEGMENTS_FILE).is_file():
@@ -168,11 +168,10 @@ def noise_floor_motions(cfg: dict, n: int, seed: int, evaluated_keys: set[str]) 
 
 
 def eval_motion_command(cfg: dict) -> None:
+    from library_build.generate import GeneratorConfig
+    from library_build.generate_stage import config_from, default_robot_library, load_generator
+    from library_build.heldout import check_held_out, corpus_keys
     from tgt_dataset.speech.keyframes import audio_keyframes
-
-    from ..generate import GeneratorConfig
-    from ..generate_stage import config_from, default_robot_library, load_generator
-    from ..heldout import check_held_out, corpus_keys
 
     fps = float(cfg["fps"])
     corpus = read_corpus(cfg["corpus"])
