@@ -25,7 +25,9 @@ import numpy as np
 
 from tgt_dataset.errors import InputError
 from tgt_dataset.input_guard import excerpt, sniff_text
-from tgt_dataset.skeletons import Skeleton, bvh_joint_map, could_be_trunk_joint, register_skeleton, skeleton_names
+from tgt_dataset.skeletons import Skeleton, register_skeleton, skeleton_names
+
+from .bvh_names import bvh_joint_map, could_be_trunk_joint
 
 UNITS = {"m": 1.0, "cmu": 0.0254 / 0.45, "inch": 0.0254, "cm": 0.01, "mm": 0.001}
 BODY_HEIGHT_M = 1.7
