@@ -35,6 +35,30 @@ def test_template_and_preview_escaping():
     assert xml.startswith("<HTMLQuestion") and "<![CDATA[" in xml
 
 
+def test_page_assets_are_package_data(tmp_path, monkeypatch):
+    """The page's CSS/JS/HTML come from annotation/assets/hit_page through importlib.resources (not from the
+    working directory), and pyproject ships every one of them."""
+    import fnmatch
+    import tomllib
+    from importlib.resources import files
+    from pathlib import Path
+
+    from annotation import hit_page
+
+    folder = files("annotation.assets.hit_page")
+    names = sorted(f.name for f in folder.iterdir())
+    assert {"page.css", "page.js", "submit.js", "instructions.html", "body.html"} <= set(names)
+    monkeypatch.chdir(tmp_path)  # a relative read would fail here
+    hit_page.asset.cache_clear()
+    page = render_page(None)
+    for name in ("page.css", "instructions.html", "submit.js"):
+        assert hit_page.asset(name) == (folder / name).read_text(encoding="utf-8") and hit_page.asset(name) in page
+    pyproject = tomllib.loads((Path(hit_page.__file__).parents[1] / "pyproject.toml").read_text())
+    globs = pyproject["tool"]["setuptools"]["package-data"]["annotation.assets.hit_page"]
+    assert "annotation.assets.hit_page" in pyproject["tool"]["setuptools"]["packages"]
+    assert all(any(fnmatch.fnmatch(n, g) for g in globs) for n in names)
+
+
 def test_attention_rows_are_spread():
     rng = np.random.default_rng(0)
     real = [Clip(f"c{i}", f"c{i}", 1.0, ()) for i in range(40)]
