@@ -227,6 +227,18 @@ def aggregate(method: str, item, worker, label, n_items: int, n_workers: int, n_
     return fns[method](item, worker, label, n_items, n_workers, n_classes, **options)
 
 
+def em_options(method: str, em: dict) -> dict:
+    """The keyword options of `aggregate(method, ...)` from the `em` settings (prior_diag / prior_off are
+    one_coin's prior_correct / prior_wrong; majority takes none). Missing settings get these defaults."""
+    if method == "majority":
+        return {}
+    base = {"max_iter": int(em.get("max_iter", 100)), "tol": float(em.get("tol", 1e-6)),
+            "class_prior_strength": float(em.get("class_prior_strength", 1.0))}
+    if method == "one_coin":
+        return {**base, "prior_correct": float(em.get("prior_diag", 2.0)), "prior_wrong": float(em.get("prior_off", 1.0))}
+    return {**base, "prior_diag": float(em.get("prior_diag", 2.0)), "prior_off": float(em.get("prior_off", 1.0))}
+
+
 def encode(values) -> tuple[np.ndarray, list]:
     """Strings (or any hashables) -> integer codes in order of first appearance, and the code book."""
     book: dict = {}

@@ -13,6 +13,7 @@
 Per-word and per-frame labels use each worker's label of each word / frame as observations, combined with
 the worker model fitted on the gestures (words inside one gesture are not independent items: fitting EM on
 them overcounts the evidence and can lock onto a bad solution).
+The result's outputs: the gestures as corpus annotations, the agreement per level and the fitted worker model.
 """
 
 from __future__ import annotations
@@ -24,9 +25,10 @@ import numpy as np
 import pandas as pd
 from scipy.signal import find_peaks
 
-from tgt_dataset.records import GESTURE_TYPES
+from tgt_dataset.records import GESTURE_TYPES, GestureAnnotation
 
 from .aggregate import Aggregation, aggregate, apply_model
+from .agreement import agreement_report
 from .spans import TYPE_INDEX, UNLABELLED, Span, frame_labels, word_labels
 
 IMAGISTIC = TYPE_INDEX["Imagistic"]
@@ -242,3 +244,40 @@ def _unit_labels(clips, wcode, fitted: Aggregation, seed, p, unit: str):
     if unit == "word":
         df["agreement"] = agree
     return df, agg, (it, wk, lb, offset)
+
+
+def consensus_annotations(gestures: pd.DataFrame, corpus, method: str) -> list[GestureAnnotation]:
+    """The consensus gestures as corpus annotations: clip times back to video times (inside the segment), word
+    indices to the words' text, ids `<clip>_c<k>` in time order, source `crowd:<method>`."""
+    out = []
+    for clip, g in gestures.groupby("clip", sort=True):
+        seg = corpus.segment(clip)
+        for k, r in enumerate(g.sort_values("start").itertuples(index=False)):
+            words = tuple(seg.words[i].text for i in r.words if 0 <= i < len(seg.words))
+            start = min(seg.end, seg.start + float(r.start))
+            out.append(GestureAnnotation(segment=clip, start=start, end=max(start, min(seg.end, seg.start + float(r.end))),
+                                         type=r.type, words=words, agreement=float(r.agreement),
+                                         workers=tuple(r.workers), id=f"{clip}_c{k:03d}", source=f"crowd:{method}"))
+    return out
+
+
+def consensus_agreement(result: ConsensusResult) -> dict:
+    """Per level (gesture / word / frame): the workers' agreement with each other and with the consensus."""
+    agreement = {}
+    for level, (item, worker, label, n_items) in result.observations.items():
+        agreement[level] = agreement_report(item, worker, label, result.levels[level].labels, n_items,
+                                            len(result.workers), GESTURE_TYPES, result.workers)
+    return agreement
+
+
+def workers_estimated(result: ConsensusResult, method: str) -> dict:
+    """The worker model fitted on the consensus gestures (words and frames are labelled with it), with each
+    worker's number of judgements per level."""
+    agg = result.levels["gesture"]
+    n = {level: np.bincount(obs[1], minlength=len(result.workers)) for level, obs in result.observations.items()}
+    return {"method": method, "labels": GESTURE_TYPES, "fitted_on": "gesture",
+            "class_prior": agg.class_prior.round(6).tolist(), "iterations": agg.n_iter, "converged": agg.converged,
+            "workers": {w: {"n": {level: int(c[j]) for level, c in n.items()},
+                            "accuracy": round(float(agg.worker_accuracy[j]), 6),
+                            "confusion": agg.confusion[j].round(6).tolist()}
+                        for j, w in enumerate(result.workers)}}

@@ -1,6 +1,7 @@
 """MTurk results -> the raw judgement table: one row per worker judgement (a span of an answer), one row
 with span = -1 for an assignment that gave no span (or is not a gesture HIT at all), so every assignment
-of the file is in the table; plus the worker filters' verdicts."""
+of the file is in the table; plus the worker filters' verdicts. And back: the table of a `tgt annotate import`
+artifact, grouped into per-clip answers for the consensus."""
 
 from __future__ import annotations
 
@@ -11,11 +12,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from tgt_dataset.artifacts import read_stage, read_table
 from tgt_dataset.errors import InputError
 from tgt_dataset.input_guard import excerpt, short, sniff_text
 
+from .consensus import ClipAnswers
 from .mturk import Batch, answer_fields, assignments, read_batch
-from .spans import frame_agreement, parse_answer, spans_from_records
+from .spans import Span, frame_agreement, parse_answer, spans_from_records
 from .workers import FilterParams, filter_assignments, filter_report
 
 log = logging.getLogger(__name__)
@@ -148,3 +151,45 @@ def import_results(path, gold: dict[str, list] | None, params: FilterParams,
                "filtered_workers": int(workers["filtered"].sum()), "judgements": int((j["span"] >= 0).sum()),
                "hits": int(per_a["hit"].nunique())}
     return j, workers, report, summary
+
+
+def read_judgements(path) -> pd.DataFrame:
+    """The judgement table of a `tgt annotate import` artifact (any other artifact is refused)."""
+    p = Path(path)
+    stage = read_stage(p)
+    if stage.get("stage") != "annotate_import":
+        raise InputError(p, f"expected a `tgt annotate import` artifact, got stage {stage.get('stage')!r}")
+    return read_table(p / "judgements.parquet", JUDGEMENT_COLUMNS)
+
+
+def clips_from_judgements(j: pd.DataFrame, corpus, include_filtered: bool) -> tuple[list[ClipAnswers], dict]:
+    """Group kept judgements into per-clip answers on the corpus's segments (attention clips left out)."""
+    notes = {"unknown_clips": [], "repeat_workers": 0}
+    use = j[~j["attention"].astype(bool) & (j["clip"] != "")]
+    if not include_filtered:
+        use = use[~use["filtered"].astype(bool)]
+    known = set(corpus.segment_ids)
+    fps_of = dict(zip(corpus.segments_df["id"], corpus.segments_df["fps"]))
+    clips = []
+    for clip, g in use.groupby("clip", sort=True):
+        if clip not in known:
+            notes["unknown_clips"].append(clip)
+            continue
+        seg = corpus.segment(clip)
+        workers, spans, seen = [], [], set()
+        for (worker, assignment), ga in g.groupby(["worker", "assignment"], sort=True):
+            if worker in seen:  # the same worker twice on one clip would vote twice
+                notes["repeat_workers"] += 1
+                continue
+            seen.add(worker)
+            ok = ga[(ga["span"] >= 0) & (ga["type"] != "")]
+            workers.append(worker)
+            spans.append([Span(float(r.start), float(r.end), r.type, tuple(int(w) for w in r.words))
+                          for r in ok.itertuples(index=False)])
+        wt = np.array([[w.start - seg.start, w.end - seg.start] for w in seg.words], dtype=float).reshape(-1, 2)
+        fps = float(fps_of.get(clip, 0.0)) or 25.0
+        clips.append(ClipAnswers(clip, seg.duration, workers, spans, wt, fps))
+    if notes["unknown_clips"]:
+        log.warning("%d clips of the judgements are not in the corpus (e.g. %s); skipped",
+                    len(notes["unknown_clips"]), notes["unknown_clips"][0])
+    return clips, notes

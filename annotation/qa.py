@@ -241,7 +241,7 @@ def qa_annotations_command(cfg: dict) -> None:
     sid = pick_segment(corpus, str(cfg["segment"] or ""))
     judgements = None
     if cfg["annotations"] not in (None, "", "null"):
-        from .stage import read_judgements
+        from .judgements import read_judgements
 
         ann = Path(cfg["annotations"])
         if ann.exists():

@@ -53,7 +53,7 @@ def test_recording_and_fallback_picture(annotated, imported, tmp_path, capsys, m
 
 
 def test_lanes_for_a_segment(annotated, imported, crowd):
-    from annotation.stage import read_judgements
+    from annotation.judgements import read_judgements
     from tgt_dataset.corpus import read_corpus
 
     c = read_corpus(annotated)
