@@ -8,7 +8,7 @@ import logging
 from pathlib import Path
 
 from tgt_dataset.artifacts import artifact_writer, check_can_write
-from tgt_dataset.corpus import read_corpus, write_corpus
+from tgt_dataset.corpus import check_out_not_in_chain, gestures_frame, read_corpus, write_overlay
 from tgt_dataset.errors import TgtError
 from tgt_dataset.ingest.ted_gesture_type import release_dict, write_release
 
@@ -139,24 +139,28 @@ def _aggregate_gestures(cfg: dict, method: str, options: dict) -> None:
         raise TgtError(f"annotate aggregate: unknown consensus.{', consensus.'.join(sorted(unknown))}")
     params = ConsensusParams(**{k: float(v) for k, v in cons.items()})
     out = Path(cfg["out"])
-    check_can_write(out, bool(cfg["overwrite"]))
+    check_can_write(out, bool(cfg["overwrite"]), {"annotations": cfg["annotations"], "corpus": cfg["corpus"]})
     j = read_judgements(cfg["annotations"])
     corpus = read_corpus(cfg["corpus"])
+    check_out_not_in_chain(out, corpus)
     clips, notes = clips_from_judgements(j, corpus, bool(cfg["include_filtered"]))
     if not clips:
         raise TgtError(f"{cfg['annotations']}: no kept judgement belongs to a clip of {corpus.path} "
                        f"({len(notes['unknown_clips'])} clips unknown to the corpus)")
     result = build_consensus(clips, method, params, seed=int(cfg["seed"]), frames=bool(cfg["frames"]), options=options)
     crowd = consensus_annotations(result.gestures, corpus, method)
-    data = corpus.load()
     source = f"crowd:{method}"
-    kept = [g for g in data.gestures if g.source != source] if cfg["keep_gestures"] else []
-    data.gestures = kept + crowd
+    kept = [g for g in corpus.gestures() if g.source != source] if cfg["keep_gestures"] else []
+    gestures = kept + crowd
     agreement = consensus_agreement(result)
-    release = release_dict(data.segments, crowd, lambda sid: data.poses.get(sid, {}).get("3d"))
+    release = release_dict(corpus.segments(), crowd,
+                           lambda sid: corpus.pose(sid, "3d") if "3d" in corpus.streams(sid) else None)
     with artifact_writer(out, "annotate_aggregate", inputs={"annotations": cfg["annotations"], "corpus": corpus.path},
                          config=cfg, overwrite=bool(cfg["overwrite"])) as w:
-        write_corpus(w, data)
+        # an overlay on the corpus: only the gesture table is new (segments, words and poses are read from it)
+        write_overlay(w, corpus)
+        w.write_table("gestures", gestures_frame(gestures))
+        w.counts.update(segments=len(corpus), words=int(len(corpus.words_df)), gestures=len(gestures))
         w.write_table("consensus_gestures", result.gestures)
         w.write_table("word_labels", result.words)
         if cfg["frames"]:

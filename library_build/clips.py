@@ -168,14 +168,13 @@ def extract_clips(corpus, types: tuple[str, ...], fps: float = 25.0, stream: str
                    for sid, ws in w.groupby("segment", sort=False)}
     seg = corpus.segments_df
     video_of = dict(zip(seg["id"].astype(str), seg["video"].astype(str)))
-    pose_file = dict(zip(seg["id"].astype(str), seg["pose_file"].astype(str)))
     jobs: dict[str, list] = {}
     for sid, rows in by_segment:
         gest = tuple((str(r.id), str(r.type), float(r.start), float(r.end), tuple(str(x) for x in r.words),
                       str(getattr(r, "concept", "") or "")) for r in rows.itertuples(index=False))
         sentence, times = transcripts.get(sid, ((), np.zeros((0, 2))))
         jobs.setdefault(video_of.get(str(sid), str(sid)), []).append(
-            (str(sid), pose_file.get(str(sid), ""), gest, sentence, times))
+            (str(sid), corpus.pose_sources(str(sid)), gest, sentence, times))
     settings = CutSettings(str(corpus.path), stream, float(fps), int(context))
     done: dict[str, tuple[list, list]] = {}
     items = [CutJob(v, tuple(s)) for v, s in jobs.items()]
@@ -194,8 +193,8 @@ def extract_clips(corpus, types: tuple[str, ...], fps: float = 25.0, stream: str
 
 @dataclass(frozen=True)
 class CutJob:
-    """One video's segments: (segment id, pose file, gestures (id, type, start, end, words, concept),
-    transcript words, their (start, end) times)."""
+    """One video's segments: (segment id, where its poses are stored (PoseSources), gestures (id, type,
+    start, end, words, concept), transcript words, their (start, end) times)."""
 
     video: str
     segments: tuple
@@ -217,30 +216,23 @@ def cut_video(job: CutJob, *, settings: CutSettings) -> dict[str, tuple[list, li
     """segment id -> (clips, reject rows) for one video (extract_clips' per-video work)."""
     from pathlib import Path
 
-    from tgt_dataset.artifacts import load_npz
-    from tgt_dataset.corpus import pose_from_arrays
-    from tgt_dataset.skeleton_store import register_corpus_skeletons
+    from tgt_dataset.corpus import find_stream, register_chain_skeletons
 
-    register_corpus_skeletons(settings.corpus)
+    register_chain_skeletons(settings.corpus)
     stream, fps, context = settings.stream, settings.fps, settings.context
     out = {}
-    for sid, rel, gest, sentence, times in job.segments:
+    for sid, sources, gest, sentence, times in job.segments:
         clips: list[GestureClip] = []
         rejects: list[dict] = []
         out[sid] = (clips, rejects)
-        seq = None
-        if rel:  # one npz read per segment; every stream parsed, as Corpus.poses does
-            path = Path(settings.corpus) / rel
-            arrays = load_npz(path)
-            seq = {s: pose_from_arrays(arrays, s, path) for s in sorted({k.split("__")[0] for k in arrays})
-                   }.get(stream)
+        seq = find_stream(sources, stream)  # only that stream's arrays are read
         if seq is None:
             for gid, gtype, *_ in gest:
                 rejects.append(reject_row(gid, "no_pose", f"segment has no {stream!r} stream", segment=sid,
                                           type=gtype))
             continue
         if seq.skeleton != "canonical" or seq.space != "root_rel_m" or seq.dims != 3:
-            raise InputError(Path(settings.corpus) / rel,
+            raise InputError(Path(next(s.path for s in sources)),
                              f"stream {stream!r} must be canonical root_rel_m 3D, got {seq.skeleton} "
                              f"{seq.space} {seq.dims}D", record=sid)
         for gid, gtype, start, end, words, concept in gest:

@@ -1,23 +1,32 @@
 """The corpus artifact: segments, words and gestures as parquet tables, poses as one npz per segment.
 
-Layout (docs/artifacts.md):
-  segments.parquet  id, video, speaker, start, end, split, text, fps, pose_file
+Layout (docs/data-model.md):
+  segments.parquet  id, video, speaker, start, end, split, text, fps, pose_file (relative to this artifact)
   words.parquet     segment, index, text, start, end            (video seconds)
   gestures.parquet  id, segment, start, end, type, words, agreement, workers, concept, source
   poses/<id>.npz    per stream s ("2d", "3d", ...): s__positions, s__confidence, s__filled, s__meta (JSON)
+
+An *overlay* is a corpus a later stage wrote on top of another (`tgt lift` adds a 3D stream, aggregation the
+gestures): it holds `parent.json` (where the parent is and the sha256 of its file manifest) and only what the
+stage made: its own `poses/<id>.npz` with the new streams, and the tables it replaces. Every table it lacks
+and every stream its shards lack come from the parent, so a reader sees one corpus through the chain and no
+stage copies the poses it did not change. A parent that is missing or changed is a clear error.
 """
 
 from __future__ import annotations
 
 import json
+import os
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from .artifacts import ArtifactWriter, load_npz, read_stage, read_table
+from .artifacts import ArtifactWriter, read_stage, read_table
 from .errors import InputError, TgtError
+from .provenance import sha256_input
 from .records import GESTURE_TYPES, GestureAnnotation, PoseSequence, Segment, WordTiming
 
 SEGMENT_COLUMNS = {"id": "str", "video": "str", "speaker": "str", "start": "float", "end": "float",
@@ -51,6 +60,127 @@ def pose_from_arrays(arrays: dict[str, np.ndarray], stream: str, path) -> PoseSe
                             filled=arrays.get(f"{stream}__filled"))
     except (KeyError, ValueError, TgtError) as e:
         raise InputError(path, f"pose stream {stream!r} is malformed ({e})")
+
+
+PARENT_FILE = "parent.json"
+
+
+@dataclass(frozen=True)
+class PoseSource:
+    """One stored pose shard of a segment, and how the corpus that reads it names its streams: `renamed`
+    pairs (name in the corpus, name in the shard); a shard stream renamed away is hidden under its own name
+    (the lifted corpus reads its parent's "3d" as "3d_input" and its own lifted stream as "3d")."""
+
+    path: str
+    renamed: tuple[tuple[str, str], ...] = ()
+
+    def stored_name(self, stream: str) -> str | None:
+        for exposed, stored in self.renamed:
+            if exposed == stream:
+                return stored
+        return None if any(stored == stream for _, stored in self.renamed) else stream
+
+    def exposed_name(self, stored: str) -> str | None:
+        for exposed, s in self.renamed:
+            if s == stored:
+                return exposed
+        return None if any(exposed == stored for exposed, _ in self.renamed) else stored
+
+    def renamed_as(self, rename: dict[str, str]) -> PoseSource:
+        """This shard as seen from an overlay that reads the parent's stream `rename[name]` as `name`."""
+        pairs = {e: st for e, t in rename.items() if (st := self.stored_name(t)) is not None}
+        for e, st in self.renamed:
+            if e not in rename.values():
+                pairs.setdefault(e, st)
+        return PoseSource(self.path, tuple(sorted(pairs.items())))
+
+
+def _shard_arrays(path, keep=None) -> dict[str, np.ndarray]:
+    """The arrays of one npz shard, only the streams `keep` accepts (np.load reads members on demand, so
+    one stream loads without the others)."""
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: z[k] for k in z.files if keep is None or keep(k.split("__")[0])}
+    except FileNotFoundError:
+        raise InputError(path, "file is missing")
+    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as e:
+        raise InputError(path, f"not a readable npz file ({e})")
+
+
+def _shard_streams(path) -> list[str]:
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return sorted({k.split("__")[0] for k in z.files})
+    except FileNotFoundError:
+        raise InputError(path, "file is missing")
+    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as e:
+        raise InputError(path, f"not a readable npz file ({e})")
+
+
+def source_streams(sources) -> list[str]:
+    """The stream names a segment's pose sources give (the first source that has a name wins)."""
+    names = set()
+    for src in sources:
+        names.update(n for st in _shard_streams(src.path) if (n := src.exposed_name(st)) is not None)
+    return sorted(names)
+
+
+def find_stream(sources, stream: str) -> PoseSequence | None:
+    """One stream of a segment from its pose sources (newest first), reading only that stream's arrays; None
+    when no source has it."""
+    for src in sources:
+        stored = src.stored_name(stream)
+        if stored is not None:
+            arrays = _shard_arrays(src.path, lambda name: name == stored)
+            if arrays:
+                return pose_from_arrays(arrays, stored, src.path)
+    return None
+
+
+def read_stream(sources, stream: str) -> PoseSequence:
+    """find_stream, or an error naming the file and the streams there are."""
+    seq = find_stream(sources, stream)
+    if seq is None:
+        where = sources[0].path if sources else "(no pose file)"
+        raise InputError(where, f"no pose stream {stream!r}; streams: {source_streams(sources)}")
+    return seq
+
+
+def chain_dirs(path) -> list[Path]:
+    """A corpus folder and its parents' (base last), from the parent records alone (no table is read)."""
+    out, p = [], Path(path)
+    while p is not None and p not in out:
+        out.append(p)
+        f = p / PARENT_FILE
+        if not f.is_file():
+            break
+        try:
+            info = json.loads(f.read_text())
+            cands = [(p / str(info["path"])).resolve(), Path(str(info["absolute_path"]))]
+        except (ValueError, KeyError, TypeError) as e:
+            raise InputError(f, f"not an overlay's parent record ({e})") from None
+        p = next((c for c in cands if (c / "_stage.json").is_file()), None)
+    return out
+
+
+def register_chain_skeletons(path) -> None:
+    """The skeletons a corpus and its parents define (a per-video worker calls it before reading shards)."""
+    from .skeleton_store import register_corpus_skeletons
+
+    for d in chain_dirs(path):
+        register_corpus_skeletons(d)
+
+
+def read_streams(sources) -> dict[str, PoseSequence]:
+    """Every stream of a segment from its pose sources (newest first), by the names the corpus reads."""
+    out: dict[str, PoseSequence] = {}
+    for src in sources:
+        arrays = _shard_arrays(src.path)
+        for stored in sorted({k.split("__")[0] for k in arrays}):
+            name = src.exposed_name(stored)
+            if name is not None and name not in out:
+                out[name] = pose_from_arrays(arrays, stored, src.path)
+    return dict(sorted(out.items()))
 
 
 @dataclass
@@ -103,29 +233,124 @@ def write_corpus(writer: ArtifactWriter, data: CorpusData) -> None:
     fps = dict(data.fps)
     for sid, streams in data.poses.items():
         fps.setdefault(sid, next(iter(streams.values())).fps)
-    writer.write_table("segments", segments_frame(data.segments, data.poses, fps))
-    writer.write_table("words", words_frame(data.segments))
-    writer.write_table("gestures", gestures_frame(data.gestures))
-    writer.counts.update(segments=len(data.segments), words=sum(len(s.words) for s in data.segments),
-                         gestures=len(data.gestures),
-                         frames=int(sum(next(iter(v.values())).n_frames for v in data.poses.values())))
+    _write_tables(writer, data.segments, data.poses, fps, data.gestures)
+    writer.counts["frames"] = int(sum(next(iter(v.values())).n_frames for v in data.poses.values()))
+
+
+def _write_tables(writer: ArtifactWriter, segments: list[Segment], with_poses, fps: dict, gestures) -> None:
+    writer.write_table("segments", segments_frame(segments, with_poses, fps))
+    writer.write_table("words", words_frame(segments))
+    writer.write_table("gestures", gestures_frame(gestures))
+    writer.counts.update(segments=len(segments), words=sum(len(s.words) for s in segments), gestures=len(gestures))
+
+
+def write_standalone(writer: ArtifactWriter, corpus) -> None:
+    """A corpus read through its chain of parents written as one corpus that needs none (what a release ships),
+    one segment's shard at a time, with the skeletons every link of the chain defines."""
+    from .skeleton_store import SKELETONS_FILE
+
+    with_poses = set()
+    for sid in corpus.segment_ids:
+        streams = corpus.poses(sid)
+        if streams:
+            arrays = {}
+            for stream, seq in streams.items():
+                arrays.update(pose_arrays(stream, seq))
+            writer.write_npz(f"poses/{sid}.npz", arrays)
+            with_poses.add(sid)
+    skeletons = {}
+    for d in reversed(corpus.chain):
+        if (d / SKELETONS_FILE).is_file():
+            skeletons.update(json.loads((d / SKELETONS_FILE).read_text()))
+    if skeletons:
+        writer.write_json(SKELETONS_FILE, skeletons)
+    fps = dict(zip(corpus.segments_df["id"], corpus.segments_df["fps"]))
+    _write_tables(writer, corpus.segments(), with_poses, fps, corpus.gestures())
+
+
+def write_overlay(writer: ArtifactWriter, parent, renamed: dict[str, str] | None = None) -> None:
+    """Make the artifact being written an overlay on the corpus `parent` (a Corpus): `parent.json` names it by
+    a path relative to the artifact (and the absolute one, for an overlay moved alone) and by the sha256 of
+    its file manifest. `renamed`: {name here: parent's stream} for the segments that have a shard here."""
+    parent_dir = Path(parent.path).resolve()
+    writer.write_json(PARENT_FILE, {"path": os.path.relpath(parent_dir, writer.path.resolve()),
+                                    "absolute_path": str(parent_dir), "sha256": sha256_input(parent_dir),
+                                    "renamed": dict(sorted((renamed or {}).items()))})
+
+
+def check_out_not_in_chain(out, corpus) -> None:
+    """An overlay reads its parents for ever after: `out` must not replace the corpus or any of its parents."""
+    target = Path(out).expanduser().resolve()
+    for d in corpus.chain:
+        if d.resolve() == target:
+            raise TgtError(f"out={out} is {'the input corpus' if d == corpus.path else 'a parent of the input'} "
+                           f"{d}, which the new corpus reads through; choose another out=")
+
+
+def _open_parent(path: Path):
+    """The parent Corpus of an overlay at `path` (None for a corpus that is not one), checked unchanged."""
+    f = path / PARENT_FILE
+    if not f.is_file():
+        return None, {}
+    try:
+        info = json.loads(f.read_text())
+        rel, absolute, digest = str(info["path"]), str(info["absolute_path"]), str(info["sha256"])
+        renamed = {str(k): str(v) for k, v in dict(info.get("renamed") or {}).items()}
+    except (ValueError, KeyError, TypeError) as e:
+        raise InputError(f, f"not an overlay's parent record ({e})") from None
+    candidates = [(path / rel).resolve(), Path(absolute)]
+    found = next((c for c in candidates if (c / "_stage.json").is_file()), None)
+    if found is None:
+        raise InputError(f, f"this corpus is an overlay on {candidates[0]}, which is missing (it stores only what "
+                            "its stage added; the rest is read from that parent): restore the parent or rerun "
+                            "the stage")
+    now = sha256_input(found)
+    if now != digest:
+        raise InputError(f, f"the parent corpus {found} changed after this overlay was written (manifest sha256 "
+                            f"{digest[:12]}..., now {now[:12]}...): rerun the stage that wrote {path}")
+    return Corpus(found), renamed
 
 
 class Corpus:
-    """Read access to a corpus artifact, validated on open; poses load lazily per segment."""
+    """Read access to a corpus artifact (an overlay reads through its parents), validated on open; poses
+    load lazily, one segment's stream at a time."""
 
     def __init__(self, path):
         self.path = Path(path)
         self.stage = read_stage(self.path)
+        self.parent, self.renamed = _open_parent(self.path)
         from .skeleton_store import register_corpus_skeletons
 
         register_corpus_skeletons(self.path)  # BVH rigs and other skeletons defined at ingest
-        self.segments_df = read_table(self.path / "segments.parquet", SEGMENT_COLUMNS)
-        self.words_df = read_table(self.path / "words.parquet", WORD_COLUMNS)
-        self.gestures_df = read_table(self.path / "gestures.parquet", GESTURE_COLUMNS)
+        self.segments_df = self._table("segments", SEGMENT_COLUMNS)
+        self.words_df = self._table("words", WORD_COLUMNS)
+        self.gestures_df = self._table("gestures", GESTURE_COLUMNS)
+        # segment id -> its shard in this artifact (an overlay's own, or every shard of a corpus that is none)
+        if self.parent is None:
+            self._own = {sid: self.path / f for sid, f in zip(self.segments_df["id"], self.segments_df["pose_file"])
+                         if f}
+        else:
+            self._own = {Path(f).stem: self.path / f for f in self.stage["files"]
+                         if f.startswith("poses/") and f.endswith(".npz")}
         self._check()
         self._index = {sid: i for i, sid in enumerate(self.segments_df["id"])}
         self._words = {sid: g for sid, g in self.words_df.groupby("segment", sort=False)}
+
+    def _table(self, name: str, columns: dict) -> pd.DataFrame:
+        f = self.path / f"{name}.parquet"
+        if self.parent is not None and not f.exists():
+            return getattr(self.parent, f"{name}_df")
+        return read_table(f, columns)
+
+    @property
+    def own_pose_files(self) -> dict[str, Path]:
+        """segment id -> the shard this artifact itself stores for it (an overlay: its new streams only)."""
+        return dict(self._own)
+
+    @property
+    def chain(self) -> list[Path]:
+        """This artifact's folder and its parents' (the base corpus last)."""
+        return [self.path] + (self.parent.chain if self.parent is not None else [])
 
     def _check(self) -> None:
         seg = self.segments_df
@@ -153,9 +378,16 @@ class Corpus:
         if len(bad):
             raise InputError(self.path / "gestures.parquet",
                              f"unknown type {g['type'].iloc[bad[0]]!r}; expected {GESTURE_TYPES}", record=int(bad[0]))
-        for i, f in enumerate(seg["pose_file"]):
-            if f and not (self.path / f).is_file():
-                raise InputError(p, f"pose file {f} is missing", record=i)
+        if self.parent is None:
+            for i, f in enumerate(seg["pose_file"]):
+                if f and not (self.path / f).is_file():
+                    raise InputError(p, f"pose file {f} is missing", record=i)
+        else:
+            for sid, f in self._own.items():
+                if sid not in known:
+                    raise InputError(f, f"a pose shard for segment {sid!r}, which the corpus does not have")
+                if not f.is_file():
+                    raise InputError(self.path / "_stage.json", f"pose file {f.relative_to(self.path)} is missing")
 
     # -- records -------------------------------------------------------------------------------------------
     @property
@@ -188,33 +420,34 @@ class Corpus:
                                   concept=getattr(r, "concept", "") or "", source=r.source)
                 for r in g.itertuples(index=False)]
 
+    # -- poses ---------------------------------------------------------------------------------------------
+    def pose_sources(self, sid: str) -> tuple[PoseSource, ...]:
+        """Where a segment's streams are stored, newest first (picklable: what per-video workers are given)."""
+        own = self._own.get(sid)
+        inherited = self.parent.pose_sources(sid) if self.parent is not None else ()
+        if own is None:
+            return inherited
+        rename = self.renamed
+        return (PoseSource(str(own)),) + tuple(s.renamed_as(rename) if rename else s for s in inherited)
+
     def has_poses(self, sid: str) -> bool:
-        return bool(self.segments_df["pose_file"].iloc[self._index[sid]])
+        return bool(self.pose_sources(sid))
 
     def streams(self, sid: str) -> list[str]:
-        if not self.has_poses(sid):
-            return []
-        arrays = load_npz(self.path / self.segments_df["pose_file"].iloc[self._index[sid]])
-        return sorted({k.split("__")[0] for k in arrays})
+        return source_streams(self.pose_sources(sid))
 
     def pose(self, sid: str, stream: str = "3d") -> PoseSequence:
         self.segment(sid)
-        f = self.segments_df["pose_file"].iloc[self._index[sid]]
-        if not f:
+        sources = self.pose_sources(sid)
+        if not sources:
             raise TgtError(f"{self.path}: segment {sid!r} has no poses")
-        path = self.path / f
-        return pose_from_arrays(load_npz(path), stream, path)
+        return read_stream(sources, stream)
 
     def poses(self, sid: str) -> dict[str, PoseSequence]:
-        f = self.segments_df["pose_file"].iloc[self._index[sid]]
-        if not f:
-            return {}
-        path = self.path / f
-        arrays = load_npz(path)
-        return {s: pose_from_arrays(arrays, s, path) for s in sorted({k.split("__")[0] for k in arrays})}
+        return read_streams(self.pose_sources(sid))
 
     def load(self) -> CorpusData:
-        """The whole corpus in memory (for stages that rewrite it)."""
+        """The whole corpus in memory (for writers of a standalone copy, e.g. a release)."""
         segs = self.segments()
         poses = {s.id: self.poses(s.id) for s in segs if self.has_poses(s.id)}
         fps = dict(zip(self.segments_df["id"], self.segments_df["fps"]))
@@ -223,6 +456,7 @@ class Corpus:
 
 def read_corpus(path) -> Corpus:
     p = Path(path)
-    if p.is_dir() and not (p / "segments.parquet").exists() and (p / "corpus" / "_stage.json").exists():
+    if p.is_dir() and not (p / "segments.parquet").exists() and not (p / PARENT_FILE).exists() \
+            and (p / "corpus" / "_stage.json").exists():
         p = p / "corpus"  # a synth output folder holds its corpus artifact in corpus/
     return Corpus(p)

@@ -14,7 +14,7 @@ from .provenance import sha256_file
 
 def validate_artifact(path) -> list[str]:
     """Every problem found, one line each (empty when the artifact is sound)."""
-    from .corpus import Corpus, pose_from_arrays
+    from .corpus import PARENT_FILE, Corpus, pose_from_arrays
 
     path = Path(path)
     problems: list[str] = []
@@ -28,7 +28,7 @@ def validate_artifact(path) -> list[str]:
             problems.append(f"{f}: listed in _stage.json but missing")
         elif sha256_file(f) != digest:
             problems.append(f"{f}: checksum differs from _stage.json (file changed since the stage wrote it)")
-    if (path / "segments.parquet").exists():
+    if (path / "segments.parquet").exists() or (path / PARENT_FILE).exists():
         try:
             corpus = Corpus(path)
         except TgtError as e:
@@ -39,11 +39,11 @@ def validate_artifact(path) -> list[str]:
 
 
 def _corpus_problems(corpus, pose_from_arrays) -> list[str]:
-    from .skeleton_store import register_corpus_skeletons
+    from .corpus import register_chain_skeletons
 
     out = []
     try:
-        register_corpus_skeletons(corpus.path)
+        register_chain_skeletons(corpus.path)
     except TgtError as e:
         out.append(str(e))
     words = corpus.words_df
@@ -59,9 +59,9 @@ def _corpus_problems(corpus, pose_from_arrays) -> list[str]:
             if w.start < seg.start - 0.5 or w.end > seg.end + 0.5:
                 out.append(f"{corpus.path}/words.parquet: segment {sid!r} word {i} ({w.text!r}) at "
                            f"{w.start:.2f}-{w.end:.2f}s lies outside the segment {seg.start:.2f}-{seg.end:.2f}s")
-        if not corpus.has_poses(sid):
+        f = corpus.own_pose_files.get(sid)  # an overlay's parents are checked on their own (and by sha256)
+        if f is None:
             continue
-        f = corpus.path / corpus.segments_df.set_index("id").loc[sid, "pose_file"]
         try:
             arrays = load_npz(f)
             for stream in sorted({k.split("__")[0] for k in arrays}):

@@ -17,6 +17,7 @@ import pandas as pd
 import psutil
 import pytest
 
+from tgt_dataset.corpus import read_corpus
 from tgt_dataset.ingest.common import IngestParams
 from tgt_dataset.ingest.stage import ingest
 from tgt_dataset.lifting.lift import LiftParams
@@ -101,12 +102,19 @@ def data(tmp_path_factory):
 
 
 def _files(out: Path) -> dict:
-    return json.loads((out / "_stage.json").read_text())["files"]
+    """The artifact's files and their sha256; a lifted corpus's parent.json by the parent's identity only (it
+    names the parent by paths, which differ between two output folders)."""
+    files = json.loads((out / "_stage.json").read_text())["files"]
+    if "parent.json" in files:
+        parent = json.loads((out / "parent.json").read_text())
+        files["parent.json"] = (parent["sha256"], parent["renamed"])
+    return files
 
 
 def _stage(out: Path) -> dict:
     d = json.loads((out / "_stage.json").read_text())
     d.pop("git_commit")  # others commit to this checkout while the tests run
+    d["files"] = _files(out)
     return d
 
 
@@ -131,7 +139,7 @@ def test_ingest_and_lift_on_a_ray_cluster_give_the_local_bytes(head, data, tmp_p
              ray_address=address, truth_dir=root / "synth" / "corpus", gpus_per_task=0.5, device="auto")
     files = _files(tmp_path / "lift")
     assert files == _files(ref)
-    assert len([f for f in files if f.startswith("poses/")]) == len(pd.read_parquet(ref / "segments.parquet"))
+    assert len([f for f in files if f.startswith("poses/")]) == len(read_corpus(ref))
     # _stage.json aside from the inputs' paths (another corpus folder) and the commit: the same
     a, b = _stage(tmp_path / "lift"), _stage(ref)
     assert {k: v for k, v in a.items() if k != "inputs"} == {k: v for k, v in b.items() if k != "inputs"}
@@ -199,7 +207,7 @@ def test_laban_scores_of_every_segment_are_the_same_bytes_on_ray(head, data, tmp
     address, _ = head
     _, _, lifted = data
     table = run_laban_corpus(lifted, tmp_path / "local", workers=1)
-    n = len(pd.read_parquet(lifted / "segments.parquet"))
+    n = len(read_corpus(lifted))
     assert len(table) == n and (table["keyframes"] > 0).all()
     run_laban_corpus(lifted, tmp_path / "pool", workers=2)
     run_laban_corpus(lifted, tmp_path / "ray", executor="ray", ray_address=address)

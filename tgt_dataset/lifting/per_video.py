@@ -2,8 +2,9 @@
 executor maps (`tgt_dataset/executor.py`: a local process pool or Ray tasks).
 
 `lift_video(job, settings=...)` reads the pose shards of one video's segments from the input corpus, lifts
-each segment's 2D stream (`lift.lift_clip`), and writes `poses/<segment>.npz` (every stream carried over, an
-existing "3d" kept as "3d_input", the lifted one as "3d") and `kinect/<segment>.csv` under `settings.out_dir`.
+each segment's 2D stream (`lift.lift_clip`), and writes `poses/<segment>.npz` with the lifted stream only (the
+lifted corpus is an overlay on its input: every other stream is read from there, an existing "3d" as
+"3d_input") and `kinect/<segment>.csv` under `settings.out_dir`.
 Each file is written to a temporary name and renamed, so a worker killed mid-video leaves no half file and a
 retried task writes the same bytes again. It returns only small rows (the report's, the frame counts): the
 driver writes the tables. A video's segments are lifted with one network call per clip on the device the
@@ -21,25 +22,24 @@ import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 
-from tgt_dataset.artifacts import load_npz, save_npz
-from tgt_dataset.corpus import pose_arrays, pose_from_arrays
+from tgt_dataset.artifacts import save_npz
+from tgt_dataset.corpus import PoseSource, pose_arrays, read_stream, read_streams
 from tgt_dataset.errors import TgtError
 from tgt_dataset.records import PoseSequence
 from tgt_dataset.shard_cache import entry_path, run_into_entry
 
-INPUT_STREAM_KEPT_AS = "3d_input"  # a 3D stream already in the corpus is kept under this name
+INPUT_STREAM_KEPT_AS = "3d_input"  # the lifted corpus reads a 3D stream already in its input under this name
 
 
 @dataclass(frozen=True)
 class LiftJob:
-    """One video: its segments (id, pose file relative to the corpus) and, per segment, the truth pose file
-    (relative to the truth corpus) or ""."""
+    """One video: its segments (id, where the input corpus stores its poses) and, per segment, where the truth
+    corpus stores its poses (empty: no truth)."""
 
     video: str
-    segments: tuple[tuple[str, str], ...]
-    truth_files: tuple[str, ...] = ()
+    segments: tuple[tuple[str, tuple[PoseSource, ...]], ...]
+    truth_sources: tuple[tuple[PoseSource, ...], ...] = ()
 
     @property
     def label(self) -> str:
@@ -90,11 +90,11 @@ def _lifter(settings: LiftSettings):
 
 
 def _register(corpus_dir: str) -> None:
-    """Skeletons the corpora define (BVH rigs of a truth stream), once per process."""
-    from tgt_dataset.skeleton_store import register_corpus_skeletons
+    """Skeletons the corpora and their parents define (BVH rigs of a truth stream), once per process."""
+    from tgt_dataset.corpus import register_chain_skeletons
 
     if corpus_dir and corpus_dir not in _REGISTERED:
-        register_corpus_skeletons(corpus_dir)
+        register_chain_skeletons(corpus_dir)
         _REGISTERED.add(corpus_dir)
 
 
@@ -138,12 +138,6 @@ def _write_text(path: Path, text: str) -> None:
             tmp.unlink()
 
 
-def _streams(corpus_dir: str, rel: str) -> dict[str, PoseSequence]:
-    path = Path(corpus_dir) / rel
-    arrays = load_npz(path)
-    return {s: pose_from_arrays(arrays, s, path) for s in sorted({k.split("__")[0] for k in arrays})}
-
-
 def lift_video(job: LiftJob, *, settings: LiftSettings) -> LiftVideoResult:
     """Lift one video's segments and write their shards and Kinect CSVs (see the module doc)."""
     from .export import kinect_csv
@@ -157,36 +151,35 @@ def lift_video(job: LiftJob, *, settings: LiftSettings) -> LiftVideoResult:
     lifter = None
     out = Path(settings.out_dir)
     res_all = LiftVideoResult(job.video)
-    truth_files = job.truth_files or ("",) * len(job.segments)
-    for (sid, rel), truth_rel in zip(job.segments, truth_files):
-        streams = _streams(settings.corpus, rel)
+    truth_sources = job.truth_sources or ((),) * len(job.segments)
+    for (sid, sources), t_sources in zip(job.segments, truth_sources):
+        streams = read_streams(sources)
         seq = streams.get(settings.stream)
-        if seq is not None:
-            if seq.dims != 2:
-                raise TgtError(f"{settings.corpus}: segment {sid!r} stream {settings.stream!r} is {seq.dims}D, "
-                               "expected 2D")
-            if lifter is None:
-                lifter = _lifter(settings)
-                res_all.device = str(lifter.device)
-            uv, conf = canonical_2d(seq.positions, seq.confidence, seq.skeleton)
-            res = lift_clip(lifter, uv, conf, settings.params, fps=seq.fps)
-            truth = streams.pop("3d", None)
-            if truth is not None:
-                streams[INPUT_STREAM_KEPT_AS] = truth
-            if truth_rel:
-                t_streams = load_npz(Path(settings.truth) / truth_rel)
-                if f"{settings.truth_stream}__positions" in t_streams:
-                    truth = pose_from_arrays(t_streams, settings.truth_stream, Path(settings.truth) / truth_rel)
-            lifted = PoseSequence(res.positions, seq.fps, "canonical", "root_rel_m", start=seq.start,
-                                  confidence=res.confidence, filled=res.filled)
-            streams["3d"] = lifted
-            res_all.rows.append({"segment": sid, **res.report, **truth_scores(truth, lifted)})
-            res_all.lifted_frames += int(res.report["frames"])
-            if settings.kinect:
-                _write_text(out / "kinect" / f"{sid}.csv",
-                            kinect_csv(res.positions, res.filled, seq.fps, settings.kinect_depth_m))
         res_all.frames[sid] = int(next(iter(streams.values())).n_frames)
-        write_shard(out / "poses" / f"{sid}.npz", streams)
+        if seq is None:
+            continue  # nothing to lift: the segment reads as its input has it
+        if seq.dims != 2:
+            raise TgtError(f"{settings.corpus}: segment {sid!r} stream {settings.stream!r} is {seq.dims}D, "
+                           "expected 2D")
+        if lifter is None:
+            lifter = _lifter(settings)
+            res_all.device = str(lifter.device)
+        uv, conf = canonical_2d(seq.positions, seq.confidence, seq.skeleton)
+        res = lift_clip(lifter, uv, conf, settings.params, fps=seq.fps)
+        truth = streams.get("3d")
+        if t_sources:
+            try:
+                truth = read_stream(t_sources, settings.truth_stream)
+            except TgtError:  # the truth corpus has no such stream for this segment
+                pass
+        lifted = PoseSequence(res.positions, seq.fps, "canonical", "root_rel_m", start=seq.start,
+                              confidence=res.confidence, filled=res.filled)
+        res_all.rows.append({"segment": sid, **res.report, **truth_scores(truth, lifted)})
+        res_all.lifted_frames += int(res.report["frames"])
+        if settings.kinect:
+            _write_text(out / "kinect" / f"{sid}.csv",
+                        kinect_csv(res.positions, res.filled, seq.fps, settings.kinect_depth_m))
+        write_shard(out / "poses" / f"{sid}.npz", {"3d": lifted})
     return res_all
 
 
@@ -222,8 +215,8 @@ def _fingerprint(job: LiftJob, settings: LiftSettings) -> str:
     import hashlib
 
     h = hashlib.sha256()
-    paths = [Path(settings.corpus) / rel for _, rel in job.segments]
-    paths += [Path(settings.truth) / rel for rel in job.truth_files if rel and settings.truth]
+    paths = [Path(src.path) for _, sources in job.segments for src in sources]
+    paths += [Path(src.path) for sources in job.truth_sources for src in sources]
     for p in paths:
         try:
             st = os.stat(p)

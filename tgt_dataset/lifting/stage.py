@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from tgt_dataset.artifacts import artifact_writer, check_can_write
-from tgt_dataset.corpus import gestures_frame, read_corpus, segments_frame, words_frame
+from tgt_dataset.corpus import check_out_not_in_chain, read_corpus, write_overlay
 from tgt_dataset.errors import TgtError
 from tgt_dataset.records import PoseSequence
 
@@ -30,7 +30,7 @@ from .train import TrainParams, plot_history, train_lifter
 
 log = logging.getLogger(__name__)
 from tgt_dataset.config import check_options  # noqa: E402
-from .per_video import INPUT_STREAM_KEPT_AS  # noqa: E402,F401  (a 3D stream already in the corpus)
+from .per_video import INPUT_STREAM_KEPT_AS  # noqa: E402  (a 3D stream already in the corpus)
 
 
 def _check_keys(cfg: dict, command: str, keys: set[str]) -> None:
@@ -236,8 +236,9 @@ def run_lift(corpus_dir: Path, lifter_dir: Path, out: Path, params: LiftParams, 
              truth_dir: Path | None = None, truth_stream: str = "3d", *, workers: int = 1,
              executor: str = "local", ray_address: str | None = None, threads: int = 0,
              gpus_per_task: float = 0.0, resume="auto") -> pd.DataFrame:
-    """Lift every segment's 2D stream; write a corpus with "3d" added, report.parquet and Kinect CSVs. The
-    report scores each segment against its true 3D where there is one: the corpus's own "3d" stream, or
+    """Lift every segment's 2D stream; write an overlay on the corpus that holds only the lifted "3d" stream
+    (its input's own "3d" reads as "3d_input"), report.parquet and Kinect CSVs. The report scores each segment
+    against its true 3D where there is one: the corpus's own "3d" stream, or
     `truth_dir`'s `truth_stream` for the same segment id (e.g. the synthetic corpus's ground truth).
 
     The videos are the unit of work (`per_video.lift_video`), mapped by the executor: `executor=local` (this
@@ -255,8 +256,9 @@ def run_lift(corpus_dir: Path, lifter_dir: Path, out: Path, params: LiftParams, 
 
     check_executor(executor, ray_address)
     use_cache = resume_enabled(resume, executor)
-    check_can_write(out, overwrite)
+    check_can_write(out, overwrite, {"corpus": corpus_dir, "truth": truth_dir})
     corpus = read_corpus(corpus_dir)
+    check_out_not_in_chain(out, corpus)
     truth_corpus = read_corpus(truth_dir) if truth_dir else None
     load_lifter(lifter_dir, "cpu", xy_from_2d)  # a bad lifter folder fails here, before any worker starts
     jobs = lift_jobs(corpus, truth_corpus)
@@ -303,12 +305,9 @@ def _lift_into(w, corpus, jobs, settings, cache, workers, executor, ray_address,
     if not rows:
         raise TgtError(f"{corpus.path}: no segment has a 2D pose stream {settings.stream!r} to lift")
     report = pd.DataFrame([rows[sid] for sid in corpus.segment_ids if sid in rows])
-    segments = corpus.segments()
-    fps = dict(zip(corpus.segments_df["id"], corpus.segments_df["fps"]))
-    w.write_table("segments", segments_frame(segments, frames, fps))
-    w.write_table("words", words_frame(segments))
-    w.write_table("gestures", gestures_frame(corpus.gestures()))
-    w.counts.update(segments=len(segments), words=sum(len(s.words) for s in segments),
+    # the segments, words, gestures and every other stream are read from the input (nothing copied)
+    write_overlay(w, corpus, {INPUT_STREAM_KEPT_AS: "3d"})
+    w.counts.update(segments=len(corpus), words=int(len(corpus.words_df)),
                     gestures=int(len(corpus.gestures_df)), frames=int(sum(frames.values())))
     w.write_table("report", report)
     w.counts.update(lifted_segments=len(report), lifted_frames=int(report["frames"].sum()),
@@ -332,16 +331,17 @@ def lift_jobs(corpus, truth_corpus=None) -> list:
     """One job per video (in the order of the videos' first segments) with its segments that have poses."""
     from .per_video import LiftJob
 
-    truth_files = {}
-    if truth_corpus is not None:
-        tdf = truth_corpus.segments_df
-        truth_files = {sid: f for sid, f in zip(tdf["id"], tdf["pose_file"]) if f}
+    truth_ids = set(truth_corpus.segment_ids) if truth_corpus is not None else set()
+
+    def truth_of(sid: str) -> tuple:
+        return truth_corpus.pose_sources(sid) if sid in truth_ids else ()
+
     by_video: dict[str, list] = {}
-    df = corpus.segments_df
-    for sid, video, f in zip(df["id"], df["video"], df["pose_file"]):
-        if f:
-            by_video.setdefault(str(video), []).append((str(sid), str(f)))
-    return [LiftJob(video=v, segments=tuple(segs), truth_files=tuple(truth_files.get(s, "") for s, _ in segs))
+    for sid, video in zip(corpus.segments_df["id"], corpus.segments_df["video"]):
+        sources = corpus.pose_sources(str(sid))
+        if sources:
+            by_video.setdefault(str(video), []).append((str(sid), sources))
+    return [LiftJob(video=v, segments=tuple(segs), truth_sources=tuple(truth_of(s) for s, _ in segs))
             for v, segs in by_video.items()]
 
 

@@ -24,7 +24,7 @@ EXTENSIONS = {"laban_json": ".json", "laban_txt": ".txt", "gesturebot": ".gestur
 @dataclass(frozen=True)
 class ScoreJob:
     video: str
-    segments: tuple[tuple[str, str], ...]  # (segment id, pose file relative to the corpus)
+    segments: tuple[tuple[str, tuple], ...]  # (segment id, where the corpus stores its poses: PoseSources)
 
     @property
     def label(self) -> str:
@@ -46,22 +46,18 @@ class ScoreSettings:
 
 def score_video(job: ScoreJob, *, settings: ScoreSettings) -> list[dict]:
     """Score every segment of one video that has the 3D stream; rows for scores.parquet."""
-    from tgt_dataset.artifacts import load_npz
-    from tgt_dataset.corpus import pose_from_arrays
-    from tgt_dataset.skeleton_store import register_corpus_skeletons
+    from tgt_dataset.corpus import find_stream, register_chain_skeletons
 
     from .laban import CANONICAL_JOINTS
     from .scores import write_score
     from .stage import _canonical_frames, laban_score
 
-    register_corpus_skeletons(settings.corpus)
+    register_chain_skeletons(settings.corpus)
     rows = []
-    for sid, rel in job.segments:
-        path = Path(settings.corpus) / rel
-        arrays = load_npz(path)
-        if f"{settings.stream}__positions" not in arrays:
+    for sid, sources in job.segments:
+        seq = find_stream(sources, settings.stream)
+        if seq is None:
             continue
-        seq = pose_from_arrays(arrays, settings.stream, path)
         times, positions = _canonical_frames(seq, f"{settings.corpus} segment {sid}")
         if positions.shape[0] == 0:
             continue
@@ -76,10 +72,10 @@ def score_video(job: ScoreJob, *, settings: ScoreSettings) -> list[dict]:
 
 def score_jobs(corpus) -> list[ScoreJob]:
     by_video: dict[str, list] = {}
-    df = corpus.segments_df
-    for sid, video, f in zip(df["id"], df["video"], df["pose_file"]):
-        if f:
-            by_video.setdefault(str(video), []).append((str(sid), str(f)))
+    for sid, video in zip(corpus.segments_df["id"], corpus.segments_df["video"]):
+        sources = corpus.pose_sources(str(sid))
+        if sources:
+            by_video.setdefault(str(video), []).append((str(sid), sources))
     return [ScoreJob(v, tuple(s)) for v, s in by_video.items()]
 
 

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..artifacts import read_stage
-from ..corpus import Corpus, read_corpus
+from ..artifacts import artifact_writer, read_stage
+from ..corpus import Corpus, read_corpus, write_standalone
 from ..errors import TgtError
 from ..provenance import package_versions, sha256_file, sha256_input
 from ..records import GESTURE_TYPES
@@ -123,6 +123,17 @@ def _copy_artifact(src: Path, dst: Path) -> dict:
             "git_commit": stage.get("git_commit", "")}
 
 
+def _copy_corpus(corpus: Corpus, dst: Path) -> dict:
+    """The corpus as one standalone artifact: an overlay (a lifted or annotated corpus that reads its parents)
+    is written out whole, so the release needs nothing outside it."""
+    if corpus.parent is None:
+        return _copy_artifact(corpus.path, dst)
+    with artifact_writer(dst, "release_corpus", inputs={"corpus": corpus.path}, config={}) as w:
+        write_standalone(w, corpus)
+    return {"path": dst.name, "sha256": sha256_input(corpus.path), "stage": corpus.stage.get("stage", ""),
+            "git_commit": corpus.stage.get("git_commit", ""), "read_through": [str(d) for d in corpus.chain]}
+
+
 def previous_versions(root: Path, version: str) -> list[dict]:
     out = []
     for d in sorted(root.glob("*/release.json")):
@@ -161,7 +172,7 @@ def build_release(version: str, corpus_dir, out_root, artifacts: dict[str, Path 
             raise TgtError(f"{corpus.path}: no gestures to release (annotate the corpus first)")
         write_release(tmp / "ted_gesture_type.pickle", release_dict(
             corpus.segments(), corpus.gestures(), lambda sid: _pose_or_none(corpus, sid, "3d")))
-        included = {"corpus": _copy_artifact(corpus.path, tmp / "artifacts" / "corpus")}
+        included = {"corpus": _copy_corpus(corpus, tmp / "artifacts" / "corpus")}
         for key, src in sorted(artifacts.items()):
             if src and Path(src).is_dir():
                 included[key] = _copy_artifact(Path(src), tmp / "artifacts" / key)

@@ -1,0 +1,153 @@
+"""Overlays: a stage writes only what it adds (a stream, the gesture table) and reads the rest through its parent;
+a missing or changed parent is a clear error; a release gets the chain written out whole."""
+
+import json
+import zipfile
+
+import numpy as np
+import pytest
+
+from tgt_dataset.artifacts import artifact_writer
+from tgt_dataset.corpus import (PARENT_FILE, CorpusData, check_out_not_in_chain, gestures_frame, read_corpus,
+                                write_corpus, write_overlay, write_standalone)
+from tgt_dataset.errors import InputError, TgtError
+from tgt_dataset.lifting.per_video import write_shard
+from tgt_dataset.records import GestureAnnotation, PoseSequence, Segment, WordTiming
+from tgt_dataset.validate import validate_artifact
+
+RNG = np.random.default_rng(0)
+
+
+def _seq(dims, n=20, value=None):
+    joints = 13
+    pos = RNG.normal(size=(n, joints, dims)).astype(np.float32) if value is None else \
+        np.full((n, joints, dims), value, np.float32)
+    return PoseSequence(pos, fps=25, skeleton="canonical", space="image_px" if dims == 2 else "root_rel_m")
+
+
+def _base(path):
+    """Two segments: a with 2D and a true 3D, b with 2D only; one gesture on a."""
+    segs = [Segment(id=s, video="v", speaker="p", start=0.0, end=0.8, words=(WordTiming("big", 0.1, 0.4),),
+                    split="train") for s in ("a", "b")]
+    poses = {"a": {"2d": _seq(2), "3d": _seq(3, value=1.0)}, "b": {"2d": _seq(2)}}
+    g = GestureAnnotation(segment="a", start=0.1, end=0.5, type="Beat", words=("big",), id="a_0",
+                          source="ground_truth")
+    with artifact_writer(path, "ingest") as w:
+        write_corpus(w, CorpusData(segments=segs, poses=poses, gestures=[g]))
+    return read_corpus(path)
+
+
+def _lift_overlay(parent, path):
+    """What `tgt lift` writes: one shard per segment with only the new "3d", the parent's "3d" read as 3d_input."""
+    with artifact_writer(path, "lift") as w:
+        (w.path / "poses").mkdir()
+        for sid in parent.segment_ids:
+            write_shard(w.path / "poses" / f"{sid}.npz", {"3d": _seq(3, value=2.0)})
+        write_overlay(w, parent, {"3d_input": "3d"})
+    return read_corpus(path)
+
+
+def _gesture_overlay(parent, path, gestures):
+    """What aggregation writes: the gesture table only."""
+    with artifact_writer(path, "annotate_aggregate") as w:
+        write_overlay(w, parent)
+        w.write_table("gestures", gestures_frame(gestures))
+    return read_corpus(path)
+
+
+def test_a_lifted_overlay_stores_only_the_new_stream_and_reads_the_rest_through_its_parent(tmp_path):
+    base = _base(tmp_path / "corpus")
+    lifted = _lift_overlay(base, tmp_path / "corpus3d")
+    files = set(json.loads((tmp_path / "corpus3d" / "_stage.json").read_text())["files"])
+    assert files == {PARENT_FILE, "poses/a.npz", "poses/b.npz"}  # no table, no 2D copied
+    with zipfile.ZipFile(tmp_path / "corpus3d" / "poses" / "a.npz") as z:
+        assert {n.split("__")[0] for n in z.namelist()} == {"3d"}
+    assert lifted.segment_ids == ["a", "b"] and lifted.segment("a").words == base.segment("a").words
+    assert lifted.streams("a") == ["2d", "3d", "3d_input"] and lifted.streams("b") == ["2d", "3d"]
+    assert (lifted.pose("a", "3d").positions == 2.0).all()  # the overlay's own stream wins
+    assert (lifted.pose("a", "3d_input").positions == 1.0).all()  # the parent's 3D under its new name
+    np.testing.assert_array_equal(lifted.pose("b", "2d").positions, base.pose("b", "2d").positions)
+    assert set(lifted.poses("a")) == {"2d", "3d", "3d_input"}
+    assert [g.id for g in lifted.gestures()] == ["a_0"]
+    with pytest.raises(InputError, match="no pose stream '3d_input'"):
+        lifted.pose("b", "3d_input")  # b had no 3D to keep
+    assert validate_artifact(tmp_path / "corpus3d") == []
+
+
+def test_an_aggregation_overlay_writes_the_gesture_table_only_and_chains(tmp_path):
+    base = _base(tmp_path / "corpus")
+    lifted = _lift_overlay(base, tmp_path / "corpus3d")
+    crowd = [GestureAnnotation(segment="b", start=0.2, end=0.6, type="Imagistic", words=("big",), id="b_0",
+                               source="crowd:majority")]
+    annotated = _gesture_overlay(lifted, tmp_path / "annotated", crowd)
+    files = set(json.loads((tmp_path / "annotated" / "_stage.json").read_text())["files"])
+    assert files == {PARENT_FILE, "gestures.parquet"}
+    assert [g.id for g in annotated.gestures()] == ["b_0"]  # its own table replaces the parent's
+    assert (annotated.pose("a", "3d").positions == 2.0).all()  # through two parents
+    assert annotated.streams("a") == ["2d", "3d", "3d_input"]
+    assert annotated.chain == [tmp_path / "annotated", (tmp_path / "corpus3d").resolve(),
+                               (tmp_path / "corpus").resolve()]
+
+
+def test_a_missing_or_changed_parent_is_a_clear_error(tmp_path):
+    base = _base(tmp_path / "corpus")
+    _lift_overlay(base, tmp_path / "corpus3d")
+    _base_again = tmp_path / "corpus"
+    # the parent rewritten (another ingest with other data): its manifest digest no longer matches
+    import shutil
+    shutil.rmtree(_base_again)
+    segs = [Segment(id="a", video="v", speaker="p", start=0.0, end=0.8, split="train")]
+    with artifact_writer(_base_again, "ingest") as w:
+        write_corpus(w, CorpusData(segments=segs, poses={"a": {"2d": _seq(2)}}))
+    with pytest.raises(InputError, match=r"parent\.json: the parent corpus .* changed after this overlay"):
+        read_corpus(tmp_path / "corpus3d")
+    shutil.rmtree(_base_again)
+    with pytest.raises(InputError, match=r"parent\.json: this corpus is an overlay on .*corpus, which is missing"):
+        read_corpus(tmp_path / "corpus3d")
+
+
+def test_an_overlay_moved_with_its_parent_still_reads(tmp_path):
+    base = _base(tmp_path / "work" / "corpus")
+    _lift_overlay(base, tmp_path / "work" / "corpus3d")
+    (tmp_path / "work").rename(tmp_path / "moved")  # the relative path is what counts
+    lifted = read_corpus(tmp_path / "moved" / "corpus3d")
+    assert lifted.parent.path == (tmp_path / "moved" / "corpus").resolve()
+    assert (lifted.pose("a", "3d_input").positions == 1.0).all()
+
+
+def test_out_may_not_replace_a_link_of_the_chain(tmp_path):
+    base = _base(tmp_path / "corpus")
+    lifted = _lift_overlay(base, tmp_path / "corpus3d")
+    for out in (tmp_path / "corpus", tmp_path / "corpus3d"):
+        with pytest.raises(TgtError, match="reads through; choose another out="):
+            check_out_not_in_chain(out, lifted)
+    check_out_not_in_chain(tmp_path / "annotated", lifted)
+
+
+def test_one_stream_loads_without_reading_the_others(tmp_path):
+    """A shard member that cannot be parsed is never touched when another stream is asked for."""
+    base = _base(tmp_path / "corpus")
+    shard = tmp_path / "corpus" / "poses" / "a.npz"
+    with zipfile.ZipFile(shard, "a") as z:
+        z.writestr("junk__positions.npy", b"this is not an npy array")
+    c = read_corpus(tmp_path / "corpus")
+    assert (c.pose("a", "3d").positions == 1.0).all()
+    with pytest.raises(InputError, match="a.npz"):
+        c.poses("a")  # reading every stream does touch it, and names the file
+    del base
+
+
+def test_write_standalone_gives_the_chain_as_one_corpus(tmp_path):
+    base = _base(tmp_path / "corpus")
+    lifted = _lift_overlay(base, tmp_path / "corpus3d")
+    with artifact_writer(tmp_path / "flat", "release_corpus") as w:
+        write_standalone(w, lifted)
+    flat = read_corpus(tmp_path / "flat")
+    assert flat.parent is None and not (tmp_path / "flat" / PARENT_FILE).exists()
+    assert flat.segment_ids == lifted.segment_ids
+    for sid in flat.segment_ids:
+        assert flat.streams(sid) == lifted.streams(sid)
+        for s in flat.streams(sid):
+            np.testing.assert_array_equal(flat.pose(sid, s).positions, lifted.pose(sid, s).positions)
+    assert [g.id for g in flat.gestures()] == ["a_0"]
+    assert validate_artifact(tmp_path / "flat") == []
