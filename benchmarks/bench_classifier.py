@@ -83,7 +83,7 @@ def main() -> None:
 
     import torch
 
-    from tgt_dataset.text_encoder import resolve_encoder
+    from tgt_dataset.text.encoder import resolve_encoder
     from training.augment import Augmentation
     from training.loop import TrainSettings
     from training.train import (DataSettings, classifier_of, classifier_splits, classifier_test_metrics,

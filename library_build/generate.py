@@ -421,7 +421,7 @@ class Generator:
         return TextAnalysis(labels, raw, scores, thr, emb, 1000 * (time.perf_counter() - t0))
 
     def _word_types(self, analysis: "TextAnalysis", cfg: GeneratorConfig) -> tuple[list[str], np.ndarray]:
-        from tgt_dataset.text_encoder import smooth_probs
+        from tgt_dataset.text.word_probs import smooth_probs
 
         window = cfg.window if cfg.window is not None else int(getattr(self.classifier, "window", 1))
         probs = smooth_probs(analysis.raw_probs, window) if analysis.smoothable else analysis.raw_probs

@@ -26,7 +26,7 @@ def load_generator(libraries, classifier=None, word_selector=None, *, robot_libr
                    device: str = "cpu", tts: str | None = "espeak", config: GeneratorConfig = GeneratorConfig(),
                    methods=("ours",)) -> Generator:
     """Load everything once (libraries, text models, TTS, robot library) for repeated `generate` calls."""
-    from tgt_dataset.text_encoder import encode_word_lists, load_text_encoder
+    from tgt_dataset.text.encoder import encode_word_lists, load_text_encoder
 
     from .library import load_libraries
 
@@ -44,7 +44,7 @@ def load_generator(libraries, classifier=None, word_selector=None, *, robot_libr
     libs = load_libraries(libraries, embed=embed_sentence)
     clf = sel = None
     if "ours" in methods:
-        from tgt_dataset.text_encoder import load_classifier, load_word_selector
+        from tgt_dataset.text.model_folder import load_classifier, load_word_selector
 
         if not classifier or not Path(classifier).exists():
             raise TgtError(f"classifier {classifier}: no model folder (train one with `tgt train classifier`)")
@@ -146,6 +146,6 @@ def config_from(cfg: dict) -> GeneratorConfig:
 
 
 def _device(spec: str) -> str:
-    from tgt_dataset.text_encoder import resolve_device
+    from tgt_dataset.text.encoder import resolve_device
 
     return resolve_device(spec)

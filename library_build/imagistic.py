@@ -57,7 +57,7 @@ class ImagisticParams:
 
 
 class TextEmbedder:
-    """The project text encoder (tgt_dataset.text_encoder) as an Embedder, with a batched `many` for builds.
+    """The project text encoder (tgt_dataset.text.encoder) as an Embedder, with a batched `many` for builds.
 
     encoder: None / "minilm" for the packaged MiniLM, a local BERT folder, or "tiny" (tests)."""
 
@@ -67,17 +67,17 @@ class TextEmbedder:
         self.batch_size = batch_size
 
     def _encoder(self):
-        from tgt_dataset.text_encoder import load_text_encoder
+        from tgt_dataset.text.encoder import load_text_encoder
 
         return load_text_encoder(self.encoder, self.device)
 
     def __call__(self, words: Sequence[str]) -> np.ndarray:
-        from tgt_dataset.text_encoder import encode_words_in_context
+        from tgt_dataset.text.encoder import encode_words_in_context
 
         return np.asarray(encode_words_in_context([str(w) for w in words], self.encoder, self.device), np.float32)
 
     def many(self, texts: list[Sequence[str]], progress: bool = False) -> list[np.ndarray]:
-        from tgt_dataset.text_encoder import encode_word_lists
+        from tgt_dataset.text.encoder import encode_word_lists
 
         return encode_word_lists([[str(w) for w in t] for t in texts], self._encoder(), self.batch_size,
                                  progress=progress, desc="embedding words")

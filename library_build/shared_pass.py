@@ -62,7 +62,7 @@ class SharedTextPass:
     def _features(self, words: list[str]) -> np.ndarray:
         import torch
 
-        from tgt_dataset.text_encoder import pool_by_word, run_word_batches
+        from tgt_dataset.text.word_batches import pool_by_word, run_word_batches
 
         layers = self.layers
 
@@ -79,7 +79,7 @@ class SharedTextPass:
         return np.concatenate([feats[:, c * self.dim:(c + 1) * self.dim] for c in cols], axis=1)
 
     def analyse(self, words: list[str]):
-        from tgt_dataset.text_encoder import sigmoid, softmax
+        from tgt_dataset.text.word_probs import sigmoid, softmax
 
         feats = self._features(list(words))
         logits = self.clf.word_head.logits_per_text([self._slice(feats, self.clf.head_layers)])[0]

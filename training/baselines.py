@@ -10,8 +10,9 @@ from collections import Counter
 
 import numpy as np
 
+from tgt_dataset.text.word_probs import smooth_probs
+
 from .data import IGNORE, LABELS, TextExample
-from .predict import smooth_probs
 
 
 def majority_label(train: list[TextExample]) -> int:

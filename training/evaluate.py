@@ -17,12 +17,13 @@ import numpy as np
 
 from tgt_dataset.errors import TgtError
 from tgt_dataset.provenance import sha256_input
+from tgt_dataset.text.model_folder import GestureTypeClassifier, load_classifier, load_word_selector
+from tgt_dataset.text.word_probs import smooth_probs
 
 from .augment import Augmentation
 from .baselines import BowLogReg, majority_label, majority_probs
 from .data import IGNORE, TextExample, unseen_masks, vocabulary, word_key
 from .metrics import best_threshold, classification_metrics, labelled, selector_metrics
-from .predict import GestureTypeClassifier, load_classifier, load_word_selector, smooth_probs
 from .selector import (prior_val_scores, selector_examples, selector_scores, selector_splits,
                        word_prior_scores)
 from .train import DataSettings, classifier_of, classifier_splits, corpus_dir, fit_classifier, load_examples, \

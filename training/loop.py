@@ -21,13 +21,14 @@ from torch import nn
 from tqdm.auto import tqdm
 
 from tgt_dataset.errors import TgtError
-from tgt_dataset.text_encoder import (TextEncoder, build_inputs, chunk_words, encode_word_lists, pad_features,
-                                      word_head_class, word_token_ids)
+from tgt_dataset.text.encoder import TextEncoder, encode_word_lists
+from tgt_dataset.text.model_folder import GESTURE_TYPE, WordHead, pad_features
+from tgt_dataset.text.word_batches import build_inputs, chunk_words, model_word_logits, word_token_ids
+from tgt_dataset.text.word_probs import sigmoid, smooth_probs, softmax
 
 from .data import IGNORE, LABELS
 from .metrics import classification_metrics, selector_metrics
-from .model import GESTURE_TYPE, BertWordTagger
-from .predict import model_word_logits, sigmoid, smooth_probs, softmax
+from .model import BertWordTagger
 
 log = logging.getLogger(__name__)
 
@@ -148,7 +149,7 @@ def train_frozen(model: BertWordTagger, tokenizer, task: str, train_words: list[
                                   val_targets, weights, s, windows)
         t2 = time.perf_counter()
         torch.manual_seed(s.seed)  # the word head does not depend on how long the token head trained
-        head = word_head_class()(2 * d, model.config.num_labels, s.head_hidden, s.head_dropout).to(s.device)
+        head = WordHead(2 * d, model.config.num_labels, s.head_hidden, s.head_dropout).to(s.device)
         word = _train_word_head(head, task, ftrain, train_targets, fval, val_targets, weights, s, windows)
     model.eval()
     word.seconds = {"encode": t1 - t0, "train": time.perf_counter() - t2, "token_head": t2 - t1}

@@ -1,17 +1,17 @@
 """The two text models: a BERT encoder with a per-token linear head, read out per word.
 
 Both keep BertForTokenClassification's exact weight layout (`bert.*` without pooler, `dropout`, `classifier`),
-and the folder is saved with `architectures=["BertForTokenClassification"]`, so plain
-`AutoModelForTokenClassification.from_pretrained(dir)` gives the same token logits. A word's logits are the
-mean of its sub-tokens' logits; because the head is linear this equals the head applied to the mean of the
-sub-token vectors, which is exactly what frozen mode trains on. Settings that users need for the
-post-processing (label set, pooling, smoothing window, threshold) are recorded in config.json."""
+so the folder that tgt_dataset.text.model_folder.save_model_folder writes from them (with
+`architectures=["BertForTokenClassification"]`) gives the same token logits with plain
+`AutoModelForTokenClassification.from_pretrained(dir)`. A word's logits are the mean of its sub-tokens'
+logits; because the head is linear this equals the head applied to the mean of the sub-token vectors, which
+is exactly what frozen mode trains on. Settings that users need for the post-processing (label set, pooling,
+smoothing window, threshold) are recorded in config.json."""
 
 from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
-from pathlib import Path
 
 import torch
 from torch import nn
@@ -19,13 +19,11 @@ from transformers.modeling_outputs import ModelOutput
 from transformers.models.bert.modeling_bert import BertModel, BertPreTrainedModel
 
 from tgt_dataset.errors import TgtError
-from tgt_dataset.text_encoder import WORD_HEAD_FILE, load_bert, pool_by_word, quiet_transformers
+from tgt_dataset.text.encoder import load_bert
+from tgt_dataset.text.model_folder import GESTURE_TYPE, WORD_POOLING, WORD_SELECTION
+from tgt_dataset.text.word_batches import pool_by_word
 
 from .data import LABELS
-
-GESTURE_TYPE = "gesture_type"
-WORD_SELECTION = "imagistic_word_selection"
-WORD_POOLING = "mean_subtoken_logits"
 
 
 @dataclass
@@ -68,8 +66,8 @@ CLASSES = {GESTURE_TYPE: BertForGestureType, WORD_SELECTION: BertForImagisticWor
 
 
 def build_model(task: str, encoder: str, *, settings: dict, seed: int = 0) -> BertWordTagger:
-    """A fresh model: the encoder's weights (resolved spec, see text_encoder.resolve_encoder) and a seeded
-    new head. `settings` go into config.json (smoothing_window, augmentation, training_mode, ...)."""
+    """A fresh model: the encoder's weights (resolved spec, see tgt_dataset.text.encoder.resolve_encoder) and
+    a seeded new head. `settings` go into config.json (smoothing_window, augmentation, training_mode, ...)."""
     if task not in CLASSES:
         raise TgtError(f"unknown task {task!r}")
     bert = load_bert(encoder, seed=seed)
@@ -97,19 +95,3 @@ def build_model(task: str, encoder: str, *, settings: dict, seed: int = 0) -> Be
         raise TgtError(f"encoder {encoder}: weights missing for {missing.missing_keys[:3]}")
     return model
 
-
-def save_model_folder(model: BertWordTagger, tokenizer, path, word_head=None) -> None:
-    """save_pretrained in BertForTokenClassification layout, the tokenizer files, and the word head (frozen
-    mode) as word_head.safetensors."""
-    from safetensors.torch import save_file
-    from transformers import BertForTokenClassification
-
-    path = Path(path)
-    plain = BertForTokenClassification(model.config)
-    plain.load_state_dict(model.state_dict())
-    with quiet_transformers():
-        plain.save_pretrained(path)
-        tokenizer.save_pretrained(path)
-    if word_head is not None:
-        state = {k: v.detach().cpu().contiguous() for k, v in word_head.state_dict().items()}
-        save_file(state, str(path / WORD_HEAD_FILE), metadata={"format": "pt"})

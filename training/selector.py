@@ -15,13 +15,14 @@ import numpy as np
 from tgt_dataset.artifacts import artifact_writer, check_can_write
 from tgt_dataset.segment_record import SEGMENTS_FILE, segment_record
 from tgt_dataset.errors import TgtError
-from tgt_dataset.text_encoder import load_tokenizer, resolve_encoder, word_token_ids
+from tgt_dataset.text.encoder import load_tokenizer, resolve_encoder
+from tgt_dataset.text.model_folder import WORD_SELECTION, WordSelector
+from tgt_dataset.text.word_batches import word_token_ids
 
 from .data import TextExample, assign_splits, paper_split, selector_targets, split_counts, word_targets
 from .loop import TrainSettings
 from .metrics import best_threshold, plot_curves, selector_metrics
-from .model import WORD_SELECTION, build_model
-from .predict import WordSelector
+from .model import build_model
 from .train import DataSettings, Fitted, corpus_dir, fit, load_examples, parts
 
 

@@ -8,7 +8,8 @@ from pathlib import Path
 
 from tgt_dataset.artifacts import artifact_writer, check_can_write
 from tgt_dataset.errors import TgtError
-from tgt_dataset.text_encoder import resolve_device, split_words
+from tgt_dataset.text.encoder import resolve_device
+from tgt_dataset.text.word_batches import split_words
 from tgt_dataset.workspace import work_path
 
 from .augment import Augmentation
@@ -103,7 +104,7 @@ def _selector_path(spec, work) -> Path | None:
 
 
 def predict_command(cfg: dict) -> None:
-    from .predict import load_classifier, load_word_selector
+    from tgt_dataset.text.model_folder import load_classifier, load_word_selector
 
     _check(cfg, PREDICT_KEYS, "predict classifier")
     device = resolve_device(cfg["device"])

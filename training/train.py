@@ -21,14 +21,15 @@ from tgt_dataset.artifacts import artifact_writer, check_can_write
 from tgt_dataset.corpus import read_corpus
 from tgt_dataset.errors import TgtError
 from tgt_dataset.segment_record import SEGMENTS_FILE, segment_record
-from tgt_dataset.text_encoder import WORD_HEAD_FILE, load_tokenizer, resolve_encoder
+from tgt_dataset.text.encoder import load_tokenizer, resolve_encoder
+from tgt_dataset.text.model_folder import GESTURE_TYPE, GestureTypeClassifier, save_model_folder, word_head_spec
+from tgt_dataset.text.word_probs import smooth_probs
 
 from .augment import Augmentation, augment
 from .data import IGNORE, LABELS, TextExample, assign_splits, examples_from_corpus, split_counts
 from .loop import HEAD_LAYERS, TrainResult, TrainSettings, train_finetune, train_frozen
 from .metrics import classification_metrics, labelled, plot_confusion, plot_curves
-from .model import GESTURE_TYPE, BertWordTagger, build_model, save_model_folder
-from .predict import GestureTypeClassifier, smooth_probs
+from .model import BertWordTagger, build_model
 
 log = logging.getLogger(__name__)
 
@@ -103,8 +104,7 @@ def fit(task: str, model, tok, train_words, frozen_targets, finetune_targets, va
         return Fitted(model, tok, r)
     head, word, token = train_frozen(model, tok, task, train_words, frozen_targets, val_words, val_targets, s,
                                      windows, feature_cache)
-    model.config.word_head = {"type": "bigru", "layers": list(HEAD_LAYERS), "dim_in": 2 * model.config.hidden_size,
-                              "hidden": s.head_hidden, "dropout": s.head_dropout, "file": WORD_HEAD_FILE}
+    model.config.word_head = word_head_spec(HEAD_LAYERS, 2 * model.config.hidden_size, s.head_hidden, s.head_dropout)
     model.config.smoothing_window = word.best_window
     model.config.token_head_smoothing_window = token.best_window
     return Fitted(model, tok, word, head, token)

@@ -10,7 +10,7 @@ torch = pytest.importorskip("torch")
 def word_model(cls, enc, n_labels, seed, **kw):
     from transformers import BertConfig, BertForTokenClassification
 
-    from tgt_dataset.text_encoder import word_head_class
+    from tgt_dataset.text.model_folder import WordHead
 
     cfg = BertConfig(**enc.model.config.to_dict())
     cfg.num_labels = n_labels
@@ -19,13 +19,14 @@ def word_model(cls, enc, n_labels, seed, **kw):
     model = BertForTokenClassification(cfg).eval()
     model.bert.load_state_dict(enc.model.state_dict(), strict=False)
     torch.manual_seed(seed)
-    head = word_head_class()(2 * cfg.hidden_size, n_labels, 8, 0.0).eval()
+    head = WordHead(2 * cfg.hidden_size, n_labels, 8, 0.0).eval()
     return cls(model, enc.tokenizer, "cpu", word_head=head, **kw)
 
 
 def test_shared_pass_equals_separate_calls():
     from library_build.shared_pass import SharedTextPass
-    from tgt_dataset.text_encoder import GestureTypeClassifier, WordSelector, encode_word_lists, load_text_encoder
+    from tgt_dataset.text.encoder import encode_word_lists, load_text_encoder
+    from tgt_dataset.text.model_folder import GestureTypeClassifier, WordSelector
 
     enc = load_text_encoder("tiny")
     clf = word_model(GestureTypeClassifier, enc, 3, 1, window=1)

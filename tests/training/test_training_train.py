@@ -7,8 +7,8 @@ import pytest
 
 from tgt_dataset.artifacts import read_stage
 from tgt_dataset.errors import ArtifactExistsError, TgtError
+from tgt_dataset.text.model_folder import load_classifier, load_word_selector
 from training.loop import TrainSettings
-from training.predict import load_classifier, load_word_selector
 from training.selector import train_word_selector
 from training.train import train_classifier
 
