@@ -19,7 +19,8 @@ import pandas as pd
 
 from tgt_dataset.errors import TgtError
 from tgt_dataset.motion.keyframes import motion_energy, peak_indices
-from tgt_dataset.motion.warp import resample_length, warp_to_keyframes
+from tgt_dataset.motion.warp import warp_to_keyframes
+from tgt_dataset.timeseries import resample_length
 
 from .clips import WRIST_L, WRIST_R, GestureClip, reject_row, rejects_frame
 from .store import BuiltLibrary, MotionStore, Retrieval, frame_summary, pack_motions, read_library_files, \

@@ -16,6 +16,7 @@ import pandas as pd
 
 from tgt_dataset.errors import InputError
 from tgt_dataset.skeletons import CANONICAL
+from tgt_dataset.timeseries import fill_gaps, resample_length
 
 log = logging.getLogger(__name__)
 
@@ -77,32 +78,6 @@ def rejects_frame(rows: list[dict]) -> pd.DataFrame:
 
 
 # -- motion helpers --------------------------------------------------------------------------------------------
-def fill_gaps(motion: np.ndarray) -> np.ndarray:
-    """Linear interpolation over time of every joint coordinate that has at least one observed frame;
-    held constant before the first and after the last observation. Joints never observed stay NaN."""
-    m = np.asarray(motion, dtype=np.float32).copy()
-    t = np.arange(m.shape[0])
-    flat = m.reshape(m.shape[0], -1)
-    for j in np.flatnonzero(np.isnan(flat).any(axis=0)):
-        ok = ~np.isnan(flat[:, j])
-        if ok.any():
-            flat[:, j] = np.interp(t, t[ok], flat[ok, j])
-    return flat.reshape(m.shape)
-
-
-def resample(motion: np.ndarray, n_frames: int) -> np.ndarray:
-    """Uniform linear resampling along time to n_frames (first and last frames kept)."""
-    m = np.asarray(motion, dtype=np.float32)
-    if m.shape[0] == n_frames:
-        return m.copy()
-    if m.shape[0] == 1:
-        return np.repeat(m, n_frames, axis=0)
-    x = np.linspace(0.0, m.shape[0] - 1, n_frames)
-    lo = np.floor(x).astype(np.int64).clip(0, m.shape[0] - 2)
-    w = (x - lo).reshape((-1,) + (1,) * (m.ndim - 1)).astype(np.float32)
-    return (m[lo] * (1 - w) + m[lo + 1] * w).astype(np.float32)
-
-
 def missing_fraction(motion: np.ndarray) -> float:
     """Fraction of frames in which any required joint is missing."""
     if motion.shape[0] == 0:
@@ -248,13 +223,15 @@ def cut_video(job: CutJob, *, settings: CutSettings) -> dict[str, tuple[list, li
             a0, b1 = max(0, a - pad), min(seq.n_frames, b + pad)
             raw = seq.positions[a0:b1]
             missing = missing_fraction(seq.positions[a:b])
-            padded = fill_gaps(raw)
+            padded = fill_gaps(np.asarray(raw, np.float32))[0]  # held at the ends
             n_before, n_clip = a - a0, b - a
             if seq.fps != fps:  # resample the padded stretch, then find the clip inside it again
                 scale = fps / seq.fps
                 n_before, n_clip = int(round(n_before * scale)), max(1, int(round(n_clip * scale)))
                 n_total = max(n_before + n_clip, int(round(raw.shape[0] * scale)))
-                padded = resample(padded, n_total) if not np.isnan(padded).all() else np.full(
+                # blended in float32, frames on the grid too: how every library was made
+                padded = resample_length(padded, n_total, shorten="interpolate", exact_frames=False,
+                                         dtype=np.float32) if not np.isnan(padded).all() else np.full(
                     (n_total,) + raw.shape[1:], np.nan, np.float32)
             clips.append(GestureClip(
                 id=gid, segment=sid, type=gtype, start=float(start), end=float(end),

@@ -18,8 +18,7 @@ from scipy.ndimage import gaussian_filter1d
 
 from tgt_dataset.motion.laban import body_frame, limb_vectors
 from tgt_dataset.skeletons import CANONICAL
-
-from .clips import resample
+from tgt_dataset.timeseries import resample_length
 
 _J = {n: CANONICAL.index(n) for n in ("spine", "l_shoulder", "r_shoulder", "l_elbow", "r_elbow", "l_wrist",
                                        "r_wrist")}
@@ -120,7 +119,8 @@ def trajectory_features(motion: np.ndarray, steps: int = 16, mirror: str = "none
     x = x[stroke_region(x, crop)]
     flat = x.reshape(x.shape[0], -1)
     if parametrisation == "time":
-        return resample(flat.astype(np.float32), steps).reshape(-1)
+        return resample_length(flat.astype(np.float32), steps, shorten="interpolate", exact_frames=False,
+                               dtype=np.float32).reshape(-1)
     return resample_arclength(flat, steps).astype(np.float32).reshape(-1)
 
 

@@ -16,8 +16,9 @@ import numpy as np
 from tgt_dataset.errors import TgtError
 from tgt_dataset.records import GESTURE_TYPES, WordTiming
 from tgt_dataset.skeletons import CANONICAL
-from tgt_dataset.motion.warp import merge_gestures, resample_length
+from tgt_dataset.motion.warp import merge_gestures
 from tgt_dataset.speech.keyframes import audio_keyframes
+from tgt_dataset.timeseries import resample_length
 
 log = logging.getLogger(__name__)
 METHODS = ("ours", "random", "robot")

@@ -24,7 +24,7 @@ from tqdm import tqdm
 
 from tgt_dataset.artifacts import load_npz, read_table
 from tgt_dataset.errors import InputError, TgtError
-from tgt_dataset.motion.warp import resample_length
+from tgt_dataset.timeseries import resample_length
 
 from .clips import GestureClip, locate_words, reject_row, rejects_frame
 from .clustering import agreement, cluster_gestures, cut

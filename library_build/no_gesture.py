@@ -6,7 +6,7 @@ first and last keyframes are the motion's first and last frames; each gets its f
 (tgt_dataset.motion.laban). A query gives the previous gesture's last keyframe and the next gesture's first
 one; the cost is the Labanotation distance (tgt_dataset.motion.distance, both wrists) from the previous state
 to an entry's first keyframe plus from its last keyframe to the next state. Among the cheapest, the entry whose
-length needs the least stretching wins; it is stretched to the asked length (warp.resample_length).
+length needs the least stretching wins; it is stretched to the asked length (timeseries.resample_length).
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ from tgt_dataset.errors import TgtError
 from tgt_dataset.motion.distance import ScoreBank
 from tgt_dataset.motion.keyframes import total_keyframes
 from tgt_dataset.motion.laban import LIMBS, STATES, labanotation_from_positions
-from tgt_dataset.motion.warp import resample_length
+from tgt_dataset.timeseries import resample_length
 
 from .clips import WRIST_L, WRIST_R, GestureClip, rejects_frame
 from .store import BuiltLibrary, MotionStore, Retrieval, frame_summary, pack_motions, read_library_files, \

@@ -185,6 +185,14 @@ def map_positions(positions: np.ndarray, src_name: str, dst_name: str) -> np.nda
     raise TgtError(f"no joint map from {src_name!r} to {dst_name!r}; map to 'canonical' first")
 
 
+# Kinect joints canonical_to_kinect derives rather than copies, each with the canonical joints it is made from;
+# KINECT_SOURCES adds the copied ones: together, what each Kinect joint depends on (its tracking state).
+KINECT_DERIVED = {"neck": ("neck", "head"),
+                  **{f"{k}{side}": (f"{s}_wrist", f"{s}_elbow") for side, s in (("L", "l"), ("R", "r"))
+                     for k in ("hand", "handTip", "thumb")}}
+KINECT_SOURCES = {**{kname: (canon,) for canon, (kname,) in _KINECT_TO_CANONICAL.items()}, **KINECT_DERIVED}
+
+
 def canonical_to_kinect(positions: np.ndarray) -> np.ndarray:
     """(T, 13, 3) canonical -> (T, 25, 3) Kinect v2 order, in Kinect camera axes (x to the speaker's right,
     z away from the camera, i.e. x and z flipped). Head gets the head joint (not the nose: the authors'
@@ -206,14 +214,12 @@ def canonical_to_kinect(positions: np.ndarray) -> np.ndarray:
         k[:, kn(f"hand{side}")] = wrist + 0.1 * (wrist - elbow)
         k[:, kn(f"handTip{side}")] = wrist + 0.25 * (wrist - elbow)
         k[:, kn(f"thumb{side}")] = wrist + 0.15 * (wrist - elbow)
-    k[..., 0] *= -1
-    k[..., 2] *= -1
-    return k
+    return flip_kinect_axes(k)
 
 
-def kinect_to_canonical_axes(positions: np.ndarray) -> np.ndarray:
-    """Kinect camera space (x towards the sensor's left, z away from the sensor) -> project axes for a
-    speaker facing the sensor: flip x and z."""
+def flip_kinect_axes(positions: np.ndarray) -> np.ndarray:
+    """Kinect camera space (x towards the sensor's left, z away from the sensor) <-> project axes for a
+    speaker facing the sensor: flip x and z (a half turn about y, its own inverse). float32 copy."""
     out = positions.astype(np.float32).copy()
     out[..., 0] *= -1
     out[..., 2] *= -1

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from tgt_dataset.skeletons import CANONICAL
+from tgt_dataset.timeseries import fill_gaps
 
 J = {n: i for i, n in enumerate(CANONICAL.joint_names)}
 
@@ -40,14 +41,10 @@ def on_figure(motion: np.ndarray) -> np.ndarray:
     bone lengths, pelvis at the origin, the head upright over the neck and the face straight ahead of the torso."""
     from library_build.generate import retarget
 
-    m = np.asarray(motion, np.float64).copy()
-    bad = ~np.isfinite(m)
-    if bad.any():  # a missing joint holds its last seen position (a figure cannot have holes)
-        for j in range(m.shape[1]):
-            for d in range(3):
-                col = m[:, j, d]
-                ok = np.isfinite(col)
-                col[~ok] = np.interp(np.flatnonzero(~ok), np.flatnonzero(ok), col[ok]) if ok.any() else 0.0
+    m = np.asarray(motion, np.float64)
+    # a figure cannot have holes: a missing value is interpolated in time (held at the ends), one never seen is 0
+    m = fill_gaps(m, missing=~np.isfinite(m))[0]
+    m[~np.isfinite(m)] = 0.0
     out = retarget(m, figure_bone_lengths())
     # neutral head: "up" is the spine's direction, "forward" is perpendicular to the shoulder line and up
     up = _unit(out[:, J["neck"]] - out[:, J["pelvis"]])

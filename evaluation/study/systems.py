@@ -170,7 +170,7 @@ def produce(cfg: dict, specs: list[SystemSpec], items: list[Item], segments: lis
         for item in items:
             pos, f = generate_folder_motion(s.folder, item, len(items))
             if abs(f - fps) > 1e-6:
-                from tgt_dataset.motion.warp import resample_length
+                from tgt_dataset.timeseries import resample_length
 
                 pos = resample_length(pos, max(2, int(round(len(pos) * fps / f))))
             motions.append(pos)

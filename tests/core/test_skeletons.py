@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 
 from tgt_dataset.errors import TgtError
-from tgt_dataset.skeletons import (CANONICAL, canonical_to_kinect, get_skeleton, kinect_to_canonical_axes,
-                                   skeleton_names, to_canonical)
+from tgt_dataset.skeletons import (CANONICAL, canonical_to_kinect, flip_kinect_axes, get_skeleton, skeleton_names,
+                                   to_canonical)
 
 
 @pytest.mark.parametrize("name", ["openpose_body25", "openpose_coco18", "kinect_v2", "h36m_17", "panoptic_15",
@@ -51,7 +51,7 @@ def test_kinect_roundtrip_and_no_nose_quirk():
     canon = rng.normal(size=(3, 13, 3)).astype(np.float32)
     k = canonical_to_kinect(canon)
     kin = get_skeleton("kinect_v2")
-    back = to_canonical(kinect_to_canonical_axes(k), "kinect_v2")
+    back = to_canonical(flip_kinect_axes(k), "kinect_v2")
     for j in ("pelvis", "spine", "neck", "head", "l_wrist", "r_elbow", "l_hip"):
         np.testing.assert_allclose(back[:, CANONICAL.index(j)], canon[:, CANONICAL.index(j)], atol=1e-6)
     # The neck slot is not the nose (the authors' converter put the nose there).

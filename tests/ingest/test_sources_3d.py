@@ -7,20 +7,24 @@ from tgt_dataset.errors import InputError
 from tgt_dataset.ingest import h36m, kinect_source
 from tgt_dataset.ingest.common import IngestParams
 from tgt_dataset.skeletons import CANONICAL, get_skeleton
+from tgt_dataset.timeseries import resample_times
 
 K = get_skeleton("kinect_v2")
 
 
-def test_resample_irregular_frames_linearly():
+def test_kinect_frames_resample_linearly_and_confidence_takes_the_smaller():
     times = np.array([0.0, 0.030, 0.070, 0.100])
     pos = np.zeros((4, 25, 3), np.float32)
     pos[:, 0, 0] = [0.0, 3.0, 7.0, 10.0]  # x = 100 * t: linear, so resampling is exact
     pos[2, 1] = np.nan
     conf = np.ones((4, 25), np.float32)
-    t, p, c = kinect_source.resample(times, pos, conf, fps=50)
+    conf[1, 0] = 0.5
+    t, p = resample_times(times, pos, fps=50)
+    _, c = resample_times(times, conf, fps=50, combine="min")
     np.testing.assert_allclose(t, [0.0, 0.02, 0.04, 0.06, 0.08, 0.10])
     np.testing.assert_allclose(p[:, 0, 0], 100 * t, atol=1e-5)
     assert np.isnan(p[2:5, 1]).all() and not np.isnan(p[[0, 1, 5], 1]).any()  # 0.04-0.08 touch t=0.07
+    assert c[:, 0].tolist() == [1.0, 0.5, 0.5, 0.5, 1.0, 1.0]  # 0.02-0.06 lie next to the 0.5 at 0.03
 
 
 def _write_csv(path, n=40, ticks=True, state=2, trailing=True):

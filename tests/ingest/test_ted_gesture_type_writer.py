@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from tgt_dataset.ingest.ted_gesture_type import KEYS, clip_ids, release_dict, resample
+from tgt_dataset.ingest.ted_gesture_type import KEYS, clip_ids, release_dict
 from tgt_dataset.records import GestureAnnotation, PoseSequence, Segment, WordTiming
+from tgt_dataset.timeseries import resample_rate
 
 
 def test_clip_ids_keep_or_make_the_vid_clip_form():
@@ -13,13 +14,6 @@ def test_clip_ids_keep_or_make_the_vid_clip_form():
             Segment("q-1", "xyz", "s", 0.0, 1.0)]
     ids = clip_ids(segs)
     assert ids == {"abc_003": "abc_003", "zz": "abc_0", "q-1": "xyz_0"}
-
-
-def test_resample_linear():
-    x = np.arange(10, dtype=np.float32).reshape(10, 1, 1)  # 30 fps ramp
-    y = resample(x, 30.0, 15.0)
-    np.testing.assert_allclose(y[:, 0, 0], np.arange(0, 10, 2))
-    assert resample(x, 25.0, 25.0) is x
 
 
 def test_release_dict_frames_and_skeletons():
@@ -62,7 +56,7 @@ def test_written_pickle_reads_back_as_the_same_gestures_words_and_motion(tmp_pat
     assert [(g.type, g.start, g.end, g.words) for g in clip.gestures] == \
         [("Beat", 10.0, 10.8, ()), ("Imagistic", 10.8, 12.0, ("round", "ball"))]
     back = clip.streams["3d"].positions  # canonical again, at 25 fps
-    want = resample(pos, 30.0, 25.0)[:len(back)]
+    want = resample_rate(pos, 30.0, 25.0)[:len(back)]
     assert len(back) == 50
     kept = [j for j in range(13) if j != 4]  # Kinect-25 has no nose: it comes back missing
     np.testing.assert_allclose(back[:, kept], want[:, kept], atol=1e-5)

@@ -1,32 +1,16 @@
 import numpy as np
 import pandas as pd
 
-from library_build.clips import (GestureClip, Limits, fill_gaps, locate_words, missing_fraction, resample, screen,
-                                 select_source)
+from library_build.clips import GestureClip, Limits, locate_words, missing_fraction, screen, select_source
+from tgt_dataset.timeseries import fill_gaps
 
 
 def clip(n, missing_rows=(), id="g"):
     m = np.zeros((n, 13, 3), np.float32) + np.arange(n, dtype=np.float32)[:, None, None]
     raw = m.copy()
     raw[list(missing_rows), 7] = np.nan
-    return GestureClip(id=id, segment="s", type="Beat", start=0.0, end=n / 25, motion=fill_gaps(raw), fps=25.0,
+    return GestureClip(id=id, segment="s", type="Beat", start=0.0, end=n / 25, motion=fill_gaps(raw)[0], fps=25.0,
                        missing_fraction=missing_fraction(raw))
-
-
-def test_fill_gaps_interpolates_inside_and_holds_at_edges():
-    m = np.arange(6, dtype=np.float32).reshape(6, 1, 1).repeat(3, axis=2)
-    m[[0, 2, 3]] = np.nan
-    out = fill_gaps(m)
-    assert out[:, 0, 0].tolist() == [1, 1, 2, 3, 4, 5]
-    allnan = np.full((4, 1, 3), np.nan, np.float32)
-    assert np.isnan(fill_gaps(allnan)).all()  # never observed stays missing
-
-
-def test_resample_keeps_ends_and_is_linear():
-    m = np.arange(5, dtype=np.float32).reshape(5, 1, 1)
-    out = resample(m, 9)
-    assert out.shape == (9, 1, 1)
-    assert np.allclose(out[:, 0, 0], np.linspace(0, 4, 9))
 
 
 def test_locate_words_prefers_the_occurrence_during_the_gesture():

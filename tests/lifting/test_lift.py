@@ -5,7 +5,7 @@ from tgt_dataset.errors import TgtError
 from tgt_dataset.ingest.kinect import read_kinect_csv
 from tgt_dataset.lifting.export import kinect_csv
 from tgt_dataset.lifting.lift import LiftParams, canonical_2d, lift_clip, weak_perspective_error
-from tgt_dataset.skeletons import CANONICAL, get_skeleton, kinect_to_canonical_axes, to_canonical
+from tgt_dataset.skeletons import CANONICAL, flip_kinect_axes, get_skeleton, to_canonical
 
 from .conftest import body25_view, gesture_motion
 
@@ -92,12 +92,12 @@ def test_kinect_export_round_trip(tmp_path):
     k = get_skeleton("kinect_v2").index
     assert (cap.states[5:8, k("wristL")] == 1).all() and (cap.states[0, k("wristL")] == 2)
     assert (cap.states[:, k("kneeL")] == 0).all()  # no legs below the hips
-    back = to_canonical(kinect_to_canonical_axes(cap.positions), "kinect_v2")
+    back = to_canonical(flip_kinect_axes(cap.positions), "kinect_v2")
     back[..., 2] += 2.5
     for j in ("pelvis", "spine", "neck", "head", "l_wrist", "r_elbow", "l_hip"):
         np.testing.assert_allclose(back[:, J(j)], pos[:, J(j)], atol=2e-6)
     # no nose-in-the-neck quirk: Kinect's head is the head, its neck lies between spineShoulder and head
-    kin = kinect_to_canonical_axes(cap.positions)
+    kin = flip_kinect_axes(cap.positions)
     kin[..., 2] += 2.5
     np.testing.assert_allclose(kin[:, k("neck")], 0.5 * (pos[:, J("neck")] + pos[:, J("head")]), atol=2e-6)
     assert np.linalg.norm(kin[:, k("head")] - pos[:, J("nose")], axis=-1).min() > 0.05

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from tgt_dataset.motion.warp import merge_gestures, resample_length, warp_to_keyframes
+from tgt_dataset.motion.warp import merge_gestures, warp_to_keyframes
+from tgt_dataset.timeseries import resample_length
 
 
 def motion(n, j=3, seed=0):

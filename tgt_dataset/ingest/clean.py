@@ -14,6 +14,7 @@ from scipy.signal import savgol_filter
 
 from tgt_dataset.errors import TgtError
 from tgt_dataset.skeletons import CANONICAL, Skeleton, get_skeleton, to_canonical
+from tgt_dataset.timeseries import fill_gaps
 
 
 def _joint_missing(positions: np.ndarray) -> np.ndarray:
@@ -32,21 +33,9 @@ def interpolate_gaps(positions: np.ndarray, max_gap: int) -> tuple[np.ndarray, n
     """Fill interior gaps of at most `max_gap` frames per joint by linear interpolation in time.
 
     Gaps at the start or end of the clip (no observation on one side) and longer gaps stay NaN.
-    Returns (positions, filled) with filled (T, J) True where a value was interpolated."""
-    pos = np.array(positions, dtype=np.float32, copy=True)
-    missing = _joint_missing(pos)
-    filled = np.zeros(missing.shape, dtype=bool)
-    if max_gap <= 0:
-        return pos, filled
-    t = pos.shape[0]
-    for j in np.flatnonzero(missing.any(axis=0)):
-        for a, b in _runs(missing[:, j]):
-            if a == 0 or b == t or b - a > max_gap:
-                continue
-            w = (np.arange(a, b) - (a - 1)) / (b - (a - 1))  # fraction of the way from frame a-1 to frame b
-            pos[a:b, j] = (1 - w)[:, None] * pos[a - 1, j] + w[:, None] * pos[b, j]
-            filled[a:b, j] = True
-    return pos, filled
+    Returns (positions float32, filled) with filled (T, J) True where a value was interpolated."""
+    pos = np.asarray(positions, dtype=np.float32)
+    return fill_gaps(pos, max_gap, ends="leave", missing=_joint_missing(pos))
 
 
 def _ewm_side(x: np.ndarray, alpha: float) -> np.ndarray:

@@ -13,7 +13,8 @@ import numpy as np
 
 from tgt_dataset.errors import InputError
 from tgt_dataset.records import Segment
-from tgt_dataset.skeletons import kinect_to_canonical_axes
+from tgt_dataset.skeletons import flip_kinect_axes
+from tgt_dataset.timeseries import resample_times
 
 from .common import Clip, IngestParams, Job, streams_3d
 from .kinect import read_kinect_csv
@@ -21,29 +22,6 @@ from .words import safe_id
 
 DEFAULT_FPS = 30.0
 STATE_CONFIDENCE = np.array([0.0, 0.5, 1.0], dtype=np.float32)
-
-
-def resample(times_s: np.ndarray, positions: np.ndarray, confidence: np.ndarray, fps: float):
-    """Linear resampling of irregular frames onto t0 + k / fps, k = 0 .. while <= the last time.
-
-    A joint is NaN at a new time when either recorded frame around it has it missing; its confidence is the
-    smaller of the two. Returns (new_times, positions, confidence)."""
-    t0, t1 = float(times_s[0]), float(times_s[-1])
-    n = int(np.floor((t1 - t0) * fps + 1e-6)) + 1
-    new_t = t0 + np.arange(n) / fps
-    hi = np.clip(np.searchsorted(times_s, new_t, side="right"), 1, len(times_s) - 1)
-    lo = hi - 1
-    span = times_s[hi] - times_s[lo]
-    w = np.where(span > 0, (new_t - times_s[lo]) / np.where(span > 0, span, 1), 0.0)
-    w = np.clip(w, 0.0, 1.0)[:, None, None]
-    if len(times_s) == 1:
-        return new_t, positions[:1].copy(), confidence[:1].copy()
-    pos = (1 - w) * positions[lo] + w * positions[hi]
-    conf = np.minimum(confidence[lo], confidence[hi])
-    for on, idx in ((np.isclose(w[:, 0, 0], 0.0), lo), (np.isclose(w[:, 0, 0], 1.0), hi)):
-        pos[on] = positions[idx[on]]  # on a recorded frame: take it as is, even next to a missing one
-        conf[on] = confidence[idx[on]]
-    return new_t, pos.astype(np.float32), conf.astype(np.float32)
 
 
 def list_jobs(input_path, params: IngestParams) -> list[Job]:
@@ -62,8 +40,9 @@ def load_clips(job: Job, params: IngestParams) -> list[Clip]:
     pos[cap.states == 0] = np.nan
     conf = STATE_CONFIDENCE[cap.states.astype(int)]
     fps = float(params.fps or DEFAULT_FPS)
-    new_t, rpos, rconf = resample(times, pos, conf, fps)
-    native = kinect_to_canonical_axes(rpos)
+    new_t, rpos = resample_times(times, pos, fps)
+    _, rconf = resample_times(times, conf, fps, combine="min")  # as sure as the less sure frame
+    native = flip_kinect_axes(rpos)
     dt = np.diff(cap.timestamps_ms)
     seg = Segment(id=job.video, video=job.video, speaker=params.speaker or job.video, start=0.0,
                   end=len(new_t) / fps, split=params.split or "train")

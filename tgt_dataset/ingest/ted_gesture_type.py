@@ -7,7 +7,7 @@ word_timestamp, skeletons (per gesture (T, 25, 3) Kinect v2 order). One segment 
 without its last `_part`); each entry becomes a GestureAnnotation (source "ted_gesture_type") with times
 frame / 25 in the video and the remark's words. A clip's poses are its gestures' skeletons placed at their
 start frames (frames no gesture covers stay NaN); they are Kinect-25 3D, so the streams are "3d_native"
-(kinect_v2) and "3d" (canonical), through `kinect_to_canonical_axes`.
+(kinect_v2) and "3d" (canonical), through `flip_kinect_axes`.
 
 word_timestamp: per entry a list of `[word, start, end]` (or `{word, start, end}` dicts). Times are read as
 seconds in the video; integers throughout mean frames (/ 25); times that all fit in [0, clip length] while
@@ -31,7 +31,8 @@ import numpy as np
 from tgt_dataset.errors import InputError
 from tgt_dataset.input_guard import excerpt
 from tgt_dataset.records import GestureAnnotation, GestureType, PoseSequence, Segment, WordTiming
-from tgt_dataset.skeletons import canonical_to_kinect, kinect_to_canonical_axes, to_canonical
+from tgt_dataset.skeletons import canonical_to_kinect, flip_kinect_axes, to_canonical
+from tgt_dataset.timeseries import resample_rate
 
 from .common import Clip, IngestParams, Job, streams_3d
 from .safe_pickle import safe_load
@@ -160,7 +161,7 @@ def load_clips(job: Job, params: IngestParams) -> list[Clip]:
                                               id=safe_id(str(d["gesture_id"][i])), source="ted_gesture_type"))
         seg = Segment(id=sid, video=vid, speaker=params.speaker or vid, start=start, end=end, words=tuple(words),
                       split=params.split or "train")
-        native = kinect_to_canonical_axes(pos)
+        native = flip_kinect_axes(pos)
         clips.append(Clip(segment=seg, streams=streams_3d(native, "kinect_v2", FPS, start), gestures=gestures,
                           notes=notes, stats={"gestures": len(rows), "first_frame": f0, "last_frame": f1},
                           sources=(str(path),)))
@@ -199,23 +200,12 @@ def clip_ids(segments: list[Segment]) -> dict[str, str]:
     return out
 
 
-def resample(positions: np.ndarray, fps: float, fps_out: float) -> np.ndarray:
-    """Linear resampling in time of (T, J, D) positions (NaN stays NaN where a neighbour is NaN)."""
-    if abs(fps - fps_out) < 1e-9 or len(positions) < 2:
-        return positions
-    t_in = np.arange(len(positions)) / fps
-    t_out = np.arange(int(np.floor(t_in[-1] * fps_out + 1e-9)) + 1) / fps_out
-    idx = np.clip(np.searchsorted(t_in, t_out, side="right") - 1, 0, len(t_in) - 2)
-    w = ((t_out - t_in[idx]) * fps)[:, None, None]
-    return ((1 - w) * positions[idx] + w * positions[idx + 1]).astype(np.float32)
-
-
 def gesture_skeleton(seq: PoseSequence | None, g: GestureAnnotation) -> np.ndarray:
     """The gesture's frames of a 3D stream as Kinect-25 at 25 fps (empty (0, 25, 3) without a 3D stream)."""
     if seq is None or seq.dims != 3:
         return np.zeros((0, 25, 3), np.float32)
     pos = seq.positions if seq.skeleton == "canonical" else to_canonical(seq.positions, seq.skeleton)
-    pos = resample(pos, seq.fps, FPS)
+    pos = resample_rate(pos, seq.fps, FPS, exact_frames=False)  # as every release was written
     a = max(0, int(round((g.start - seq.start) * FPS)))  # seq.start: the stream's start, seconds in the video
     b = min(len(pos), int(round((g.end - seq.start) * FPS)))
     return canonical_to_kinect(pos[a:b]).astype(np.float32) if b > a else np.zeros((0, 25, 3), np.float32)

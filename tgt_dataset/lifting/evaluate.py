@@ -35,10 +35,10 @@ METHODS = ("lifter", "mean pose", "2D + mean depth", "2D (trunk scale) + mean de
 def read_kinect_motion(path) -> MotionClip:
     """A Kinect v2 CSV as a canonical clip (untracked joints missing, inferred ones not scored)."""
     from tgt_dataset.ingest.kinect import read_kinect_csv
-    from tgt_dataset.skeletons import kinect_to_canonical_axes, to_canonical
+    from tgt_dataset.skeletons import flip_kinect_axes, to_canonical
 
     cap = read_kinect_csv(path)
-    pos = kinect_to_canonical_axes(cap.positions)
+    pos = flip_kinect_axes(cap.positions)
     pos[cap.states == 0] = np.nan
     dt = np.diff(cap.timestamps_ms)
     fps = 1000.0 / float(np.median(dt)) if len(dt) and np.median(dt) > 0 else 30.0

@@ -27,6 +27,7 @@ import torch
 from torch import nn
 
 from tgt_dataset.errors import TgtError
+from tgt_dataset.timeseries import fill_gaps
 
 from .augment import Augment, augment_sequences
 from .cameras import CameraRanges, camera_to_project_axes, known_fields, sample_cameras
@@ -172,18 +173,6 @@ def temporal_detector_2d(uv: np.ndarray, poses: np.ndarray, fps: float, rng: np.
 
 
 # -- features ---------------------------------------------------------------------------------------------
-def _interp_time(x: np.ndarray) -> np.ndarray:
-    """(T, D) with NaN rows -> linearly interpolated in time, ends held; all-NaN stays NaN."""
-    x = np.array(x, dtype=np.float64, copy=True)
-    ok = np.isfinite(x).all(-1)
-    if ok.all() or not ok.any():
-        return x
-    idx = np.arange(len(x))
-    for d in range(x.shape[1]):
-        x[~ok, d] = np.interp(idx[~ok], idx[ok], x[ok, d])
-    return x
-
-
 def running_nanmedian(x: np.ndarray, window: int) -> np.ndarray:
     """(B, T) -> centred running median over `window` frames along T, NaN ignored (NaN where a window has
     no value)."""
@@ -206,7 +195,7 @@ def normalise_sequences(uv: np.ndarray, window: int) -> np.ndarray:
     mid = 0.5 * (uv[:, :, J("l_shoulder")] + uv[:, :, J("r_shoulder")])
     neck = np.where(np.isnan(neck), mid, neck)
     for b in np.flatnonzero(np.isnan(neck).any(axis=(1, 2))):
-        neck[b] = _interp_time(neck[b])
+        neck[b] = fill_gaps(neck[b], missing=~np.isfinite(neck[b]).all(-1))[0]  # ends held
     d = np.stack([np.linalg.norm(uv[:, :, J(s)] - neck, axis=-1) for s in ("l_shoulder", "r_shoulder")], -1)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -215,7 +204,7 @@ def normalise_sequences(uv: np.ndarray, window: int) -> np.ndarray:
         raise TgtError("no frame of the sequence has a neck-to-shoulder length (neck and shoulders missing)")
     scale = running_nanmedian(per_frame, window)
     for b in np.flatnonzero(np.isnan(scale).any(axis=1)):
-        scale[b] = _interp_time(scale[b][:, None])[:, 0]
+        scale[b] = fill_gaps(scale[b], missing=~np.isfinite(scale[b]))[0]
     return (uv - neck[:, :, None]) / scale[:, :, None, None]
 
 

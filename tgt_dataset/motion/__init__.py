@@ -7,10 +7,10 @@ from .laban import (CANONICAL_JOINTS, DIRECTIONS, KINECT_JOINTS, LEVELS, LIMBS, 
                     labanotation_from_positions, state_code, state_symbol)
 from .playback import play_score
 from .scores import Score, read_score, score_from_frames, write_score
-from .warp import merge_gestures, resample_length, warp_to_keyframes
+from .warp import merge_gestures, warp_to_keyframes
 
 __all__ = ["CANONICAL_JOINTS", "DIRECTIONS", "KINECT_JOINTS", "LEVELS", "LIMBS", "STATES", "Score", "ScoreBank",
            "fill_gaps", "laban_distance", "labanotation", "labanotation_from_positions", "merge_gestures",
-           "motion_energy", "naive_keyframes", "peak_indices", "play_score", "read_score", "resample_length",
+           "motion_energy", "naive_keyframes", "peak_indices", "play_score", "read_score",
            "score_from_frames", "state_code", "state_symbol", "total_keyframes", "warp_to_keyframes",
            "write_score"]

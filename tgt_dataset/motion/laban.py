@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from tgt_dataset.skeletons import CANONICAL, get_skeleton
+
 DIRECTIONS = ("Forward", "Left Forward", "Left", "Left Backward", "Backward", "Right Backward", "Right",
               "Right Forward")
 LEVELS = ("High", "Normal", "Low")
@@ -27,11 +29,13 @@ FORWARD_NORMAL = STATES.index(("Forward", "Normal"))
 # Score columns, in LabanEditor's order.
 LIMBS = ("right elbow", "right wrist", "left elbow", "left wrist")
 
-# Joint indices of the arrays a caller passes (Kinect v2 25 order; the project's canonical 13).
-KINECT_JOINTS = {"shoulder_l": 4, "shoulder_r": 8, "spine_mid": 1, "elbow_l": 5, "elbow_r": 9,
-                 "wrist_l": 6, "wrist_r": 10}
-CANONICAL_JOINTS = {"shoulder_l": 5, "shoulder_r": 8, "spine_mid": 1, "elbow_l": 6, "elbow_r": 9,
-                    "wrist_l": 7, "wrist_r": 10}
+# The joints Labanotation reads (by canonical name) and their indices in the arrays a caller passes: the
+# project's canonical 13, or Kinect v2's 25 (through the skeleton registry's Kinect -> canonical map).
+_LABAN_JOINTS = {"shoulder_l": "l_shoulder", "shoulder_r": "r_shoulder", "spine_mid": "spine",
+                 "elbow_l": "l_elbow", "elbow_r": "r_elbow", "wrist_l": "l_wrist", "wrist_r": "r_wrist"}
+_KINECT = get_skeleton("kinect_v2")
+CANONICAL_JOINTS = {k: CANONICAL.index(c) for k, c in _LABAN_JOINTS.items()}
+KINECT_JOINTS = {k: _KINECT.index(_KINECT.to_canonical[c][0]) for k, c in _LABAN_JOINTS.items()}
 JOINT_MAPS = {"kinect_v2": KINECT_JOINTS, "canonical": CANONICAL_JOINTS}
 
 # Level bins on theta (degrees): < 22.5 Place High, < 67.5 High, < 112.5 Normal, < 157.5 Low, else Place Low.

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from tgt_dataset import timeseries
 from tgt_dataset.errors import ArtifactExistsError, InputError, TgtError
 from .keyframes import fill_gaps, naive_keyframes, total_keyframes
 from .laban import CANONICAL_JOINTS, JOINT_MAPS, KINECT_JOINTS, PLACE_LOW, UNKNOWN, labanotation_from_positions
@@ -49,18 +50,12 @@ def laban_score(times_ms, positions, joints, name: str, algorithm: str = "total"
 
 def _fill_missing(positions: np.ndarray, path, joints: dict) -> np.ndarray:
     """NaN joints linearly interpolated over time (held at the ends); a needed joint never seen is an error."""
-    p = np.array(positions, dtype=np.float64)
-    t = np.arange(p.shape[0])
+    p = np.asarray(positions, dtype=np.float64)
     for name, j in joints.items():
         seen = ~np.isnan(p[:, j]).any(axis=1)
         if not seen.any():
             raise InputError(path, f"joint {name} is missing in every frame; Labanotation needs it")
-    flat = p.reshape(p.shape[0], -1)
-    for c in range(flat.shape[1]):
-        ok = ~np.isnan(flat[:, c])
-        if ok.any() and not ok.all():
-            flat[:, c] = np.interp(t, t[ok], flat[ok, c])
-    return flat.reshape(p.shape)
+    return timeseries.fill_gaps(p)[0]
 
 
 # ---- corpus input (the lead's corpus reader) ---------------------------------------------------------------

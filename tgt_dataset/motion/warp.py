@@ -16,6 +16,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
+from tgt_dataset.timeseries import sample_frames
+
 
 def warp_to_keyframes(motion, source_keys, target_keys, n_out: int | None = None, shorten: str = "drop") -> np.ndarray:
     """(T, ...) motion, (K,) source keyframe indices, (K,) target frame indices -> (n_out, ...) motion.
@@ -52,23 +54,7 @@ def warp_to_keyframes(motion, source_keys, target_keys, n_out: int | None = None
     if a_dst.size > 1 and shorten == "drop":
         shrink = (a_src[piece + 1] - a_src[piece]) > (a_dst[piece + 1] - a_dst[piece])
         s = np.where(shrink, np.floor(s + 0.5), s)
-    s = np.clip(s, 0, n_in - 1)
-    lo = np.floor(s).astype(np.int64)
-    hi = np.minimum(lo + 1, n_in - 1)
-    w = (s - lo).reshape((-1,) + (1,) * (x.ndim - 1))
-    out = x[lo] * (1.0 - w) + x[hi] * w
-    whole = w.reshape(-1) == 0
-    out[whole] = x[lo[whole]]  # whole frames are copied (a NaN next door must not leak in)
-    return out.astype(x.dtype, copy=False)
-
-
-def resample_length(motion, n_out: int) -> np.ndarray:
-    """Stretch or shrink a whole motion to n_out frames with the same rule (ends kept)."""
-    x = np.asarray(motion)
-    n_in, n_out = x.shape[0], int(n_out)
-    if n_in < 2 or n_out < 2:  # nothing to stretch between: hold the first frame
-        return np.repeat(x[:1], max(n_out, 0), axis=0)
-    return warp_to_keyframes(x, [0, n_in - 1], [0, n_out - 1], n_out=n_out)
+    return sample_frames(x, s)
 
 
 def merge_gestures(gestures, blend: int = 7, sigma: float = 0.0, rest_pose=None) -> np.ndarray:

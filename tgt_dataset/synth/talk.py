@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..records import GestureAnnotation, PoseSequence, Segment, WordTiming
-from ..skeletons import CANONICAL, canonical_to_kinect, get_skeleton
+from ..skeletons import CANONICAL, canonical_to_kinect, flip_kinect_axes, get_skeleton
 from .camera import Camera, project, sample_camera, stage_walk
 from .config import SynthConfig
 from .detector import Detections, detect
@@ -235,10 +235,7 @@ def kinect_skeleton(talk: Talk, f0: int, f1: int) -> np.ndarray:
     q = talk.motion.body25[f0:f1]
     for side in ("L", "R"):
         for kn, bn in (("knee", "Knee"), ("ankle", "Ankle"), ("foot", "BigToe")):
-            p = q[:, B25.index(f"{side}{bn}")].astype(np.float32).copy()
-            p[:, 0] *= -1
-            p[:, 2] *= -1
-            k[:, KINECT.index(f"{kn}{side}")] = p
+            k[:, KINECT.index(f"{kn}{side}")] = flip_kinect_axes(q[:, B25.index(f"{side}{bn}")])
     return k.astype(np.float32)
 
 
