@@ -18,6 +18,7 @@ from tgt_dataset.records import GESTURE_TYPES, WordTiming
 from tgt_dataset.skeletons import CANONICAL
 from tgt_dataset.motion.warp import merge_gestures
 from tgt_dataset.speech.keyframes import audio_keyframes
+from tgt_dataset.speech.tts import Speech
 from tgt_dataset.timeseries import resample_length
 
 log = logging.getLogger(__name__)
@@ -75,14 +76,6 @@ PRESETS = {
               "blend": 7, "smooth_sigma": 0.0, "rest_pause_s": 0.0, "no_gesture": "motion", "torso_sigma": 0.0,
               "beat_shorten": "drop", "beat_max_speedup": 0.0},
 }
-
-
-@dataclass
-class Speech:
-    audio: np.ndarray | None
-    sample_rate: int
-    words: list[WordTiming]
-    duration: float
 
 
 @dataclass
@@ -355,8 +348,7 @@ class Generator:
             raise TgtError("nothing to say: give text=... (or audio= and words=)")
         if self.tts is None:
             raise TgtError("no TTS backend loaded and no real speech given")
-        s = self.tts.synthesize(text)
-        return Speech(s.audio, s.sample_rate, list(s.words), s.duration)
+        return self.tts.synthesize(text)
 
     # -- the three methods -------------------------------------------------------------------------------
     def generate(self, text: str | None = None, *, method: str = "ours", seed: int = 0, speech: Speech | None = None,

@@ -33,21 +33,27 @@ SILENCE_LEVEL = 1e-3
 
 @dataclass(frozen=True, eq=False)  # eq=False: comparing numpy arrays with == is not a bool
 class Speech:
-    """Synthesised speech: mono float32 audio in [-1, 1] and one timing per input word (seconds)."""
+    """Speech, synthesised or recorded: mono float32 audio in [-1, 1] and one timing per word (seconds).
 
-    audio: np.ndarray
+    audio None: word timings only (the generator plans from the words; sample_rate may then be 0).
+    duration: seconds; by default the audio's length (the last word's end without audio). The generator passes
+    a longer one when recorded words run past the end of their audio."""
+
+    audio: np.ndarray | None
     sample_rate: int
     words: list[WordTiming]
+    duration: float | None = None
 
     def __post_init__(self):
-        if self.audio.ndim != 1 or self.audio.dtype != np.float32:
-            raise TgtError(f"Speech audio must be 1-D float32, got {self.audio.dtype} {self.audio.shape}")
-        if self.sample_rate <= 0:
-            raise TgtError(f"Speech sample_rate must be positive, got {self.sample_rate}")
-
-    @property
-    def duration(self) -> float:
-        return len(self.audio) / self.sample_rate
+        if self.audio is not None:
+            if self.audio.ndim != 1 or self.audio.dtype != np.float32:
+                raise TgtError(f"Speech audio must be 1-D float32, got {self.audio.dtype} {self.audio.shape}")
+            if self.sample_rate <= 0:
+                raise TgtError(f"Speech sample_rate must be positive, got {self.sample_rate}")
+        if self.duration is None:
+            own = len(self.audio) / self.sample_rate if self.audio is not None else \
+                max((w.end for w in self.words), default=0.0)
+            object.__setattr__(self, "duration", own)  # frozen: set once, here
 
 
 @runtime_checkable
