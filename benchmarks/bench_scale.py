@@ -4,7 +4,8 @@
 
 Runs, each as its own `tgt` process: `synth` (the corpus), `ingest source=synth`, `lift` (a lifter of the
 default architecture, trained for a few steps on a separate small synthetic corpus: its numbers are not the
-point, its cost per frame is), and reports for ingest and lift: wall and CPU seconds (the process and the pool
+point, its cost per frame is), and reports what lift wrote (an overlay: the new stream only, nothing of its
+input copied), and for ingest and lift: wall and CPU seconds (the process and the pool
 workers it waited for), CPU-s per video and per 1,000 frames, bytes written per video, and peak RSS: of the
 largest single process (the driver or one worker; `getrusage` of the children) and of the whole process tree
 (the sum, sampled every 0.1 s). Run it at two corpus sizes: a peak that does not grow with the corpus is
@@ -73,6 +74,22 @@ def du(path: Path) -> int:
     return sum(f.stat().st_size for f in Path(path).rglob("*") if f.is_file())
 
 
+def overlay_line(corpus: Path, lifted: Path) -> str:
+    """What lift wrote, split by kind, and whether its shards hold the new stream alone (it is an overlay that
+    reads everything else from its input through parent.json)."""
+    import zipfile
+
+    shards = sorted((lifted / "poses").glob("*.npz"))
+    other_streams = sum(1 for f in shards for n in zipfile.ZipFile(f).namelist() if not n.startswith("3d__"))
+    new, kinect = du(lifted / "poses"), du(lifted / "kinect") if (lifted / "kinect").is_dir() else 0
+    rest = du(lifted) - new - kinect
+    tables = sum(f.stat().st_size for f in corpus.glob("*.parquet"))
+    return (f"lift wrote {new / 2 ** 20:.1f} MiB of shards holding the lifted 3d stream only ({len(shards)} shards, "
+            f"{other_streams} arrays of any other stream), {kinect / 2 ** 20:.1f} MiB of Kinect CSVs and "
+            f"{rest / 2 ** 10:.0f} KiB of report and records; the input's {du(corpus / 'poses') / 2 ** 20:.1f} MiB "
+            f"of poses and {tables / 2 ** 10:.0f} KiB of tables are read through parent.json, not copied")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--talks", type=int, default=200)
@@ -111,6 +128,7 @@ def main() -> None:
             print(f"| {name:<7} | {r['wall_s']:7.1f} | {r['cpu_s']:7.1f} | {r['cpu_s'] / videos:11.3f} | "
                   f"{1000 * r['cpu_s'] / frames:15.3f} | {written[name] / videos / 2 ** 20:17.3f} | "
                   f"{r['max_process_rss_mib']:17.0f} MiB | {r['tree_rss_mib']:10.0f} MiB |")
+        print(overlay_line(work / "corpus", work / "corpus3d"))
         print(f"synth: {rows['synth']['wall_s']:.1f} s wall, {rows['synth']['cpu_s']:.1f} CPU s. "
               f"ingest: {rows['ingest']['last_line']}. lift: {rows['lift']['last_line'][:90]}")
     finally:
