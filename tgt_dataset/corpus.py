@@ -15,6 +15,7 @@ stage copies the poses it did not change. A parent that is missing or changed is
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 import zipfile
@@ -29,11 +30,13 @@ from .errors import InputError, TgtError
 from .provenance import sha256_input
 from .records import GESTURE_TYPES, GestureAnnotation, PoseSequence, Segment, WordTiming
 
+# The tables' schema, written once: the frame builders below write these columns in this order and the reader
+# checks them (column -> kind, artifacts.read_table).
 SEGMENT_COLUMNS = {"id": "str", "video": "str", "speaker": "str", "start": "float", "end": "float",
-                   "split": "str", "fps": "float", "pose_file": "str"}
+                   "split": "str", "fps": "float", "pose_file": "str", "text": "str"}
 WORD_COLUMNS = {"segment": "str", "index": "int", "text": "str", "start": "float", "end": "float"}
 GESTURE_COLUMNS = {"id": "str", "segment": "str", "start": "float", "end": "float", "type": "str",
-                   "words": "list", "source": "str"}
+                   "words": "list", "agreement": "float", "workers": "list", "concept": "str", "source": "str"}
 
 
 def pose_arrays(stream: str, seq: PoseSequence) -> dict[str, np.ndarray]:
@@ -115,6 +118,44 @@ def _shard_streams(path) -> list[str]:
         raise InputError(path, "file is missing")
     except (ValueError, OSError, zipfile.BadZipFile, EOFError) as e:
         raise InputError(path, f"not a readable npz file ({e})")
+
+
+@dataclass(frozen=True)
+class PoseRef:
+    """Where one segment's stream is stored and what it is, without its arrays (Corpus.pose_ref)."""
+
+    segment: str
+    stream: str
+    path: str
+    stored_as: str
+    fps: float
+    start: float
+    frames: int
+    skeleton: str
+    space: str
+
+    def load(self) -> PoseSequence:
+        return read_stream((PoseSource(self.path, ((self.stream, self.stored_as),)),), self.stream)
+
+
+def _pose_ref(path, stored: str, segment: str, stream: str) -> PoseRef | None:
+    """The PoseRef of `stored` in one shard, from its meta member and the positions array's header."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            names = set(z.namelist())
+            if f"{stored}__positions.npy" not in names:
+                return None
+            meta = json.loads(str(np.lib.format.read_array(z.open(f"{stored}__meta.npy"))))
+            with z.open(f"{stored}__positions.npy") as f:
+                fmt = np.lib.format
+                header = fmt.read_array_header_1_0 if fmt.read_magic(f) == (1, 0) else fmt.read_array_header_2_0
+                shape = header(f)[0]
+    except FileNotFoundError:
+        raise InputError(path, "file is missing")
+    except (KeyError, ValueError, OSError, zipfile.BadZipFile, EOFError) as e:
+        raise InputError(path, f"pose stream {stored!r} is malformed ({e})")
+    return PoseRef(segment, stream, str(path), stored, float(meta["fps"]), float(meta.get("start", 0.0)),
+                   int(shape[0]), str(meta["skeleton"]), str(meta["space"]))
 
 
 def source_streams(sources) -> list[str]:
@@ -201,7 +242,7 @@ def segments_frame(segments: list[Segment], poses: dict, fps: dict) -> pd.DataFr
         "split": [s.split for s in segments], "text": [s.text for s in segments],
         "fps": [float(fps.get(s.id, 0.0)) for s in segments],
         "pose_file": [f"poses/{s.id}.npz" if s.id in poses else "" for s in segments],
-    }, columns=list(SEGMENT_COLUMNS) + ["text"])
+    }, columns=list(SEGMENT_COLUMNS))
 
 
 def words_frame(segments: list[Segment]) -> pd.DataFrame:
@@ -216,7 +257,7 @@ def gestures_frame(gestures: list[GestureAnnotation]) -> pd.DataFrame:
         "type": [g.type for g in gestures], "words": [list(g.words) for g in gestures],
         "agreement": [float(g.agreement) for g in gestures], "workers": [list(g.workers) for g in gestures],
         "concept": [g.concept for g in gestures], "source": [g.source for g in gestures],
-    }, columns=["id", "segment", "start", "end", "type", "words", "agreement", "workers", "concept", "source"])
+    }, columns=list(GESTURE_COLUMNS))
 
 
 def write_corpus(writer: ArtifactWriter, data: CorpusData) -> None:
@@ -233,11 +274,13 @@ def write_corpus(writer: ArtifactWriter, data: CorpusData) -> None:
     fps = dict(data.fps)
     for sid, streams in data.poses.items():
         fps.setdefault(sid, next(iter(streams.values())).fps)
-    _write_tables(writer, data.segments, data.poses, fps, data.gestures)
+    write_tables(writer, data.segments, data.poses, fps, data.gestures)
     writer.counts["frames"] = int(sum(next(iter(v.values())).n_frames for v in data.poses.values()))
 
 
-def _write_tables(writer: ArtifactWriter, segments: list[Segment], with_poses, fps: dict, gestures) -> None:
+def write_tables(writer: ArtifactWriter, segments: list[Segment], with_poses, fps: dict, gestures) -> None:
+    """The corpus's three tables (every writer of a corpus: write_corpus, ingest, synth, write_standalone);
+    `with_poses`: the segment ids that have a shard in poses/, `fps`: segment id -> its poses' rate."""
     writer.write_table("segments", segments_frame(segments, with_poses, fps))
     writer.write_table("words", words_frame(segments))
     writer.write_table("gestures", gestures_frame(gestures))
@@ -265,7 +308,7 @@ def write_standalone(writer: ArtifactWriter, corpus) -> None:
     if skeletons:
         writer.write_json(SKELETONS_FILE, skeletons)
     fps = dict(zip(corpus.segments_df["id"], corpus.segments_df["fps"]))
-    _write_tables(writer, corpus.segments(), with_poses, fps, corpus.gestures())
+    write_tables(writer, corpus.segments(), with_poses, fps, corpus.gestures())
 
 
 def write_overlay(writer: ArtifactWriter, parent, renamed: dict[str, str] | None = None) -> None:
@@ -415,9 +458,8 @@ class Corpus:
     def gestures(self, segment: str | None = None) -> list[GestureAnnotation]:
         g = self.gestures_df if segment is None else self.gestures_df[self.gestures_df["segment"] == segment]
         return [GestureAnnotation(segment=r.segment, start=float(r.start), end=float(r.end), type=r.type,
-                                  words=tuple(r.words), agreement=float(r.agreement) if "agreement" in g else np.nan,
-                                  workers=tuple(r.workers) if "workers" in g else (), id=r.id,
-                                  concept=getattr(r, "concept", "") or "", source=r.source)
+                                  words=tuple(r.words), agreement=float(r.agreement), workers=tuple(r.workers),
+                                  id=r.id, concept=r.concept, source=r.source)
                 for r in g.itertuples(index=False)]
 
     # -- poses ---------------------------------------------------------------------------------------------
@@ -445,6 +487,45 @@ class Corpus:
 
     def poses(self, sid: str) -> dict[str, PoseSequence]:
         return read_streams(self.pose_sources(sid))
+
+    def pose_ref(self, sid: str, stream: str = "3d") -> PoseRef:
+        """A typed pointer to one stored stream (shard, name in it, fps, start, frames, skeleton, space), read
+        from the shard's metadata and array header only; `.load()` gives the PoseSequence."""
+        self.segment(sid)
+        for src in self.pose_sources(sid):
+            stored = src.stored_name(stream)
+            if stored is not None and (ref := _pose_ref(src.path, stored, sid, stream)) is not None:
+                return ref
+        raise TgtError(f"{self.path}: segment {sid!r} has no pose stream {stream!r} "
+                       f"(streams: {self.streams(sid)})")
+
+    # -- views: the same artifact, fewer segments (nothing is read or copied) -----------------------------
+    def subset(self, ids) -> Corpus:
+        """The corpus restricted to the segments `ids` (in the corpus's order); an unknown id is an error."""
+        keep = {str(i) for i in ids}
+        unknown = sorted(keep - set(self._index))
+        if unknown:
+            raise TgtError(f"{self.path}: no segment {unknown[0]!r} ({len(unknown)} unknown of {len(keep)})")
+        view = copy.copy(self)
+        view.segments_df = self.segments_df[self.segments_df["id"].isin(keep)].reset_index(drop=True)
+        view.words_df = self.words_df[self.words_df["segment"].isin(keep)].reset_index(drop=True)
+        view.gestures_df = self.gestures_df[self.gestures_df["segment"].isin(keep)].reset_index(drop=True)
+        view._own = {k: v for k, v in self._own.items() if k in keep}
+        view._index = {sid: i for i, sid in enumerate(view.segments_df["id"])}
+        view._words = {k: v for k, v in self._words.items() if k in keep}
+        return view
+
+    def filter(self, predicate) -> Corpus:
+        """The segments for which `predicate(Segment)` is true."""
+        return self.subset(sid for sid in self.segment_ids if predicate(self.segment(sid)))
+
+    def split(self, name: str) -> Corpus:
+        """The segments of one split (train / val / test, as assigned by speaker or video at ingest)."""
+        return self.subset(self.segments_df.loc[self.segments_df["split"] == name, "id"])
+
+    def with_stream(self, stream: str) -> Corpus:
+        """The segments that have pose stream `stream` (only the shards' member lists are read)."""
+        return self.subset(sid for sid in self.segment_ids if stream in self.streams(sid))
 
     def load(self) -> CorpusData:
         """The whole corpus in memory (for writers of a standalone copy, e.g. a release)."""

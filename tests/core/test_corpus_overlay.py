@@ -151,3 +151,35 @@ def test_write_standalone_gives_the_chain_as_one_corpus(tmp_path):
             np.testing.assert_array_equal(flat.pose(sid, s).positions, lifted.pose(sid, s).positions)
     assert [g.id for g in flat.gestures()] == ["a_0"]
     assert validate_artifact(tmp_path / "flat") == []
+
+
+def test_views_select_segments_without_copying(tmp_path):
+    base = _base(tmp_path / "corpus")
+    lifted = _lift_overlay(base, tmp_path / "corpus3d")
+    only_a = lifted.subset(["a"])
+    assert only_a.segment_ids == ["a"] and len(lifted) == 2  # the view leaves the corpus as it was
+    assert [g.id for g in only_a.gestures()] == ["a_0"] and list(only_a.words_df["segment"]) == ["a"]
+    assert (only_a.pose("a", "3d_input").positions == 1.0).all()
+    with pytest.raises(TgtError, match="no segment 'b'"):
+        only_a.segment("b")
+    with pytest.raises(TgtError, match="no segment 'zz'"):
+        lifted.subset(["a", "zz"])
+    assert lifted.split("train").segment_ids == ["a", "b"] and lifted.split("test").segment_ids == []
+    assert lifted.with_stream("3d_input").segment_ids == ["a"]
+    assert base.with_stream("3d").segment_ids == ["a"]
+    assert lifted.filter(lambda s: s.id == "b").segment_ids == ["b"]
+    assert not list(tmp_path.glob("*/.*"))  # nothing written
+
+
+def test_a_pose_ref_names_the_stored_stream_without_reading_it(tmp_path):
+    base = _base(tmp_path / "corpus")
+    lifted = _lift_overlay(base, tmp_path / "corpus3d")
+    ref = lifted.pose_ref("a", "3d_input")
+    assert (ref.segment, ref.stream, ref.stored_as) == ("a", "3d_input", "3d")
+    assert ref.path.endswith("corpus/poses/a.npz") and ref.frames == 20 and ref.fps == 25.0
+    assert (ref.skeleton, ref.space, ref.start) == ("canonical", "root_rel_m", 0.0)
+    np.testing.assert_array_equal(ref.load().positions, lifted.pose("a", "3d_input").positions)
+    own = lifted.pose_ref("a", "3d")
+    assert own.path.endswith("corpus3d/poses/a.npz") and (own.load().positions == 2.0).all()
+    with pytest.raises(TgtError, match="no pose stream '3d_input'"):
+        lifted.pose_ref("b", "3d_input")

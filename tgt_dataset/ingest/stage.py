@@ -21,7 +21,7 @@ from pathlib import Path
 import pandas as pd
 
 from tgt_dataset.artifacts import artifact_writer, check_can_write
-from tgt_dataset.corpus import gestures_frame, segments_frame, words_frame
+from tgt_dataset.corpus import write_tables
 from tgt_dataset.errors import TgtError
 from tgt_dataset.executor import check_executor, iter_videos
 from tgt_dataset.shard_cache import resume_cache
@@ -224,10 +224,7 @@ def _write(w, results, source: str, input_path, params: IngestParams) -> IngestS
                 fps[sid] = c.fps
         if r.audio:
             audio.append(r.audio)
-    with_poses = {sid: True for sid in fps}
-    w.write_table("segments", segments_frame(segments, with_poses, fps))
-    w.write_table("words", words_frame(segments))
-    w.write_table("gestures", gestures_frame(gestures))
+    write_tables(w, segments, set(fps), fps, gestures)
     rows = report_rows(results)
     w.write_table("report", report_frame(rows))
     (w.path / "report.md").write_text(report_markdown(rows, source=source, input_path=str(input_path),

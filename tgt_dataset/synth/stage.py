@@ -15,7 +15,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..artifacts import artifact_writer, write_json
-from ..corpus import gestures_frame, segments_frame, words_frame
+from ..corpus import write_tables
 from ..errors import TgtError
 from ..executor import map_videos
 from ..records import GESTURE_TYPES
@@ -85,13 +85,10 @@ def make_synth_corpus(out, talks: int = 3, seed: int = 0, *, overwrite: bool = F
             gestures = [g for s in summaries for g in s.gestures]
             fps = {k: v for s in summaries for k, v in s.segment_fps.items()}
             # the pose shards are already in cw.path/poses (written with corpus.pose_arrays by the talks, as
-            # write_corpus would); segments_frame only needs to know which segments have one
-            cw.write_table("segments", segments_frame(segments, dict.fromkeys(fps), fps))
-            cw.write_table("words", words_frame(segments))
-            cw.write_table("gestures", gestures_frame(gestures))
+            # write_corpus would); the tables only need to know which segments have one
+            write_tables(cw, segments, set(fps), fps, gestures)
             seg_frames = sum(int(round((s.end - s.start) * cfg.fps)) for s in segments)
-            cw.counts.update(segments=len(segments), words=sum(len(s.words) for s in segments),
-                             gestures=len(gestures), frames=seg_frames)
+            cw.counts["frames"] = seg_frames
         truth = w.path / "truth"
         w.write_table("truth/gestures", _table([r for s in summaries for r in s.gesture_rows], split_of))
         w.write_table("truth/words", _table([r for s in summaries for r in s.word_rows], split_of))
