@@ -125,7 +125,7 @@ def test_clean_positions_reports_what_it_changed():
     p = _clip(rng).astype(np.float32)
     p[10:13, B25.index("RWrist")] = np.nan
     p[50, B25.index("LElbow")] += 200
-    out, filled, stats = clean_positions(p, CleanParams(outlier_min_deviation=2.0))
+    out, filled, stats = clean_positions(p, CleanParams(outlier_min_px=2.0))
     assert stats["values_interpolated"] >= 3 and stats["outliers_replaced"] >= 1
     assert filled[10:13, B25.index("RWrist")].all() and filled[50, B25.index("LElbow")]
     assert abs(out[50, B25.index("LElbow"), 0] - p[49, B25.index("LElbow"), 0]) < 20

@@ -273,7 +273,7 @@ def test_normalised_clip_is_cleaned_in_frame_units(tmp_path):
     px[20][0][B25.index("RWrist"), :2] += (300.0, 0.0)  # a glitch of 300 px, a quarter of the frame
     folder = write_frames(tmp_path / "talk", _normalised(px))
     out = tmp_path / "corpus"
-    ingest("openpose", folder, out, IngestParams("openpose", clean=CleanParams(outlier_min_deviation=2.0)),
+    ingest("openpose", folder, out, IngestParams("openpose", clean=CleanParams(outlier_min_px=2.0)),
            workers=1)
     p = read_corpus(out).pose("talk", "2d")
     assert p.space == "image_norm"

@@ -267,7 +267,8 @@ class CleanParams:
     outliers: bool = True
     outlier_sigma: float = 2.0
     outlier_span: int = 20
-    outlier_min_deviation: float = 0.0
+    outlier_min_px: float = 0.0  # and only when the deviation exceeds this (the positions' unit; ingest's
+    # config gives px at 720 p, scaled to each stream by clean_streams)
     max_gap: int = 12
     smooth: bool = True
     smooth_window: int = 5
@@ -281,7 +282,7 @@ def clean_positions(positions: np.ndarray, params: CleanParams) -> tuple[np.ndar
     before = _joint_missing(pos)
     replaced = np.zeros(before.shape, dtype=bool)
     if params.outliers:
-        replaced = outlier_mask(pos, params.outlier_sigma, params.outlier_span, params.outlier_min_deviation)
+        replaced = outlier_mask(pos, params.outlier_sigma, params.outlier_span, params.outlier_min_px)
         pos = _replace(pos, replaced)
     pos, interp = interpolate_gaps(pos, params.max_gap)
     if params.smooth:

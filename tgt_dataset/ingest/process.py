@@ -112,7 +112,7 @@ def clean_streams(streams: dict[str, PoseSequence], params: IngestParams, clip: 
         if clip.detector_2d and name in DETECTOR_STREAMS and s.space in ("image_px", "image_norm"):
             # image_norm: px at 720 p as a fraction of the frame height
             unit = h / 720.0 if s.space == "image_px" else 1.0 / 720.0
-            p = replace(cp, outlier_min_deviation=cp.outlier_min_deviation * unit)
+            p = replace(cp, outlier_min_px=cp.outlier_min_px * unit)
             pos, filled, st = clean_positions(s.positions, p)
         else:
             pos, filled = interpolate_gaps(s.positions, cp.max_gap)

@@ -23,6 +23,7 @@ import pandas as pd
 from tgt_dataset.artifacts import artifact_writer, check_can_write
 from tgt_dataset.corpus import write_tables
 from tgt_dataset.errors import TgtError
+from tgt_dataset.params import Common, build_params, narrow
 from tgt_dataset.executor import check_executor, iter_videos
 from tgt_dataset.shard_cache import resume_cache
 from tgt_dataset.provenance import STAGE_FILE, sha256_file
@@ -36,11 +37,6 @@ from .sources import adapter
 
 log = logging.getLogger(__name__)
 ON_ERROR = ("raise", "skip")
-INGEST_KEYS = {"source", "input", "out", "words", "audio", "words_format", "tier", "word_time_unit", "fps",
-               "clip_seconds", "split_pause", "speaker", "split", "image_height", "on_error", "with_truth",
-               "copy_audio", "keep_raw", "track", "bvh_unit", "filters", "clean", "keypoints", "coordinates",
-               "image_width", "executor", "ray_address", "resume"}
-from tgt_dataset.config import COMMON_KEYS  # noqa: E402
 
 
 @dataclass(frozen=True)
@@ -248,43 +244,73 @@ def _write(w, results, source: str, input_path, params: IngestParams) -> IngestS
     return summary
 
 
-def params_from_config(cfg: dict) -> IngestParams:
-    """The plain IngestParams of a resolved `configs/ingest.yaml` dict (unknown keys fail loudly)."""
-    unknown = set(cfg) - INGEST_KEYS - COMMON_KEYS
-    if unknown:
-        raise TgtError(f"ingest: unknown option(s) {', '.join(sorted(unknown))}")
-    f, c, t = dict(cfg["filters"]), dict(cfg["clean"]), dict(cfg["track"])
-    reject = bool(f.pop("reject"))
-    thresholds = _dataclass_from(ClipThresholds, f, "filters")
-    clean_on = bool(c.pop("enabled"))
-    c["outlier_min_deviation"] = c.pop("outlier_min_px")
-    clean = _dataclass_from(CleanParams, c, "clean") if clean_on else None
+@dataclass(frozen=True)
+class TrackOptions:
+    """OpenPose main-speaker tracking (algorithms.md §1.3)."""
 
-    def opt(key, kind=str):
-        v = cfg.get(key)
-        return None if v is None or v == "" else kind(v)
+    max_jump: float = 1.0  # the nearest person farther than this many shoulder widths is someone else
+    reacquire: int = 25  # frames without the speaker before it is chosen afresh by confidence
 
+
+@dataclass(frozen=True)
+class FilterOptions(ClipThresholds):
+    reject: bool = False  # drop clips that fail a filter (the TED pipeline) instead of only listing them
+
+
+@dataclass(frozen=True)
+class CleanOptions(CleanParams):
+    enabled: bool = False  # off: poses are stored as read
+
+
+@dataclass(frozen=True, kw_only=True)
+class IngestOptions(Common):
+    """configs/ingest.yaml (its comments say what each key means)."""
+
+    source: str
+    input: str
+    out: str
+    words: str | None = None
+    audio: str | None = None
+    words_format: str = "auto"
+    tier: str | None = None
+    word_time_unit: str = "auto"
+    fps: float | None = None
+    clip_seconds: float = 0.0
+    split_pause: float = 0.0
+    speaker: str | None = None
+    split: str | None = None
+    image_height: float | None = None
+    image_width: float | None = None
+    keypoints: str = "auto"
+    coordinates: str = "auto"
+    executor: str = "local"
+    ray_address: str | None = None
+    resume: bool | str = "auto"
+    on_error: str = "raise"
+    with_truth: bool = True
+    copy_audio: bool = True
+    keep_raw: bool = False
+    bvh_unit: str = "auto"
+    track: TrackOptions = TrackOptions()
+    filters: FilterOptions = FilterOptions()
+    clean: CleanOptions = CleanOptions(outlier_min_px=2.0)
+
+
+def ingest_params(o: IngestOptions) -> IngestParams:
+    """What the per-video work needs of the command's options ("" names no file, as null does)."""
     return IngestParams(
-        source=str(cfg["source"]), fps=opt("fps", float), words=opt("words"), audio=opt("audio"),
-        words_format=str(cfg["words_format"]), tier=opt("tier"), word_time_unit=str(cfg["word_time_unit"]),
-        clip_seconds=float(cfg["clip_seconds"] or 0), split_pause=float(cfg["split_pause"] or 0),
-        speaker=opt("speaker"), split=opt("split"), filters=thresholds, reject=reject, clean=clean,
-        image_height=opt("image_height", float), track_max_jump=float(t["max_jump"]),
-        track_reacquire=int(t["reacquire"]), bvh_unit=str(cfg["bvh_unit"]), with_truth=bool(cfg["with_truth"]),
-        copy_audio=bool(cfg["copy_audio"]), keep_raw=bool(cfg["keep_raw"]), image_width=opt("image_width", float),
-        keypoints=str(cfg.get("keypoints", "auto")), coordinates=str(cfg.get("coordinates", "auto")))
+        source=o.source, fps=o.fps, words=o.words or None, audio=o.audio or None, words_format=o.words_format,
+        tier=o.tier or None, word_time_unit=o.word_time_unit, clip_seconds=o.clip_seconds, split_pause=o.split_pause,
+        speaker=o.speaker or None, split=o.split or None, filters=narrow(ClipThresholds, o.filters),
+        reject=o.filters.reject, clean=narrow(CleanParams, o.clean) if o.clean.enabled else None,
+        image_height=o.image_height, track_max_jump=o.track.max_jump, track_reacquire=o.track.reacquire,
+        bvh_unit=o.bvh_unit, with_truth=o.with_truth, copy_audio=o.copy_audio, keep_raw=o.keep_raw,
+        image_width=o.image_width, keypoints=o.keypoints, coordinates=o.coordinates)
 
 
-def _dataclass_from(cls, values: dict, group: str):
-    fields = cls.__dataclass_fields__
-    unknown = set(values) - set(fields)
-    if unknown:
-        raise TgtError(f"ingest: unknown option(s) {', '.join(f'{group}.{k}' for k in sorted(unknown))}")
-    out = {}
-    for k, v in values.items():
-        default = fields[k].default
-        out[k] = tuple(v) if isinstance(default, tuple) else type(default)(v)
-    return cls(**out)
+def params_from_config(cfg: dict) -> IngestParams:
+    """The IngestParams of a resolved `configs/ingest.yaml` dict (unknown keys fail loudly)."""
+    return ingest_params(build_params(IngestOptions, cfg, "ingest"))
 
 
 RUN_KEYS = ("executor", "ray_address", "resume")  # how it runs, not what it makes: not in _stage.json
@@ -297,11 +323,10 @@ def run_config(cfg: dict) -> dict:
 
 
 def ingest_command(cfg: dict) -> None:
-    params = params_from_config(cfg)
-    summary = ingest(params.source, cfg["input"], cfg["out"], params, workers=int(cfg["workers"]),
-                     on_error=str(cfg["on_error"]), overwrite=bool(cfg["overwrite"]), config=run_config(cfg),
-                     executor=str(cfg.get("executor") or "local"), ray_address=cfg.get("ray_address") or None,
-                     resume=cfg.get("resume", "auto"))
+    o = build_params(IngestOptions, cfg, "ingest")
+    summary = ingest(o.source, o.input, o.out, ingest_params(o), workers=o.workers, on_error=o.on_error,
+                     overwrite=o.overwrite, config=run_config(cfg), executor=o.executor,
+                     ray_address=o.ray_address or None, resume=o.resume)
     if summary.errors:
-        print(f"{summary.errors} unreadable file(s) skipped: see {cfg['out']}/report.md")
+        print(f"{summary.errors} unreadable file(s) skipped: see {o.out}/report.md")
     print(summary.line())
