@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from tgt_dataset.errors import TgtError
+from tgt_dataset.params import build_params
 from tgt_dataset.lifting.cameras import (CameraRanges, camera_to_project_axes, intrinsics, look_at, project,
                                          sample_cameras, world_to_camera)
 
@@ -68,9 +69,9 @@ def test_sampled_cameras_stay_in_their_ranges():
     assert inside.mean() > 0.9 and (z > 1.5).all()
 
 
-def test_camera_ranges_from_dict_rejects_bad_values():
-    assert CameraRanges.from_dict({"yaw_deg": [-5, 5]}).yaw_deg == (-5.0, 5.0)
-    with pytest.raises(TgtError, match="unknown camera range"):
-        CameraRanges.from_dict({"zoom": [1, 2]})
+def test_camera_ranges_from_config_reject_bad_values():
+    assert build_params(CameraRanges, {"yaw_deg": [-5, 5]}, "cameras").yaw_deg == (-5.0, 5.0)
+    with pytest.raises(TgtError, match="unknown option.*zoom; accepted: .*distance_m"):
+        build_params(CameraRanges, {"zoom": [1, 2]}, "cameras")
     with pytest.raises(TgtError, match="below low"):
-        CameraRanges.from_dict({"distance_m": [5, 2]})
+        build_params(CameraRanges, {"distance_m": [5, 2]}, "cameras")

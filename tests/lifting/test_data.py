@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from tgt_dataset.errors import TgtError
+from tgt_dataset.params import build_params
 from tgt_dataset.lifting.augment import rotation_matrices
 from tgt_dataset.lifting.data import (IN_IDX, LOWER_IDX, NO_NOISE, MotionClip, Noise, Standardiser,
                                       complete_canonical, detector_2d, face_forward, make_views, normalise_2d,
@@ -94,7 +95,7 @@ def test_detector_noise_options():
     d = np.abs(jitter[:, keep] - uv[:, keep])
     assert 0.2 < d.mean() < 3.0
     with pytest.raises(TgtError):
-        Noise.from_dict({"drop_prob": 2})
+        build_params(Noise, {"drop_prob": 2}, "noise")
 
 
 def test_make_views_targets_are_root_relative_in_camera_axes():

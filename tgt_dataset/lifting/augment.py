@@ -11,7 +11,6 @@ import numpy as np
 from tgt_dataset.errors import TgtError
 from tgt_dataset.skeletons import CANONICAL
 
-from .cameras import known_fields
 
 J = CANONICAL.index
 PARENTS = np.array(CANONICAL.parents)
@@ -45,15 +44,12 @@ class Augment:
     rest_arm_share: float = 0.6  # ... of those, the share near the hanging rest pose (swinging as in a walk)
     twist_deg: float = 0.0  # upper body turned about the vertical against the hips by up to this, oscillating
 
-    @classmethod
-    def from_dict(cls, d: dict | None) -> "Augment":
-        d = known_fields(cls, d, "augment option")
-        a = cls(**{k: float(v) for k, v in d.items()})
+    def __post_init__(self):
+        a = self
         if not (0 <= a.mirror_prob <= 1 and 0 <= a.arm_prob <= 1 and 0 <= a.free_arm_prob <= 1
                 and 0 <= a.bone_scale < 1 and 0 <= a.trunk_scale < 1 and 0 <= a.body_scale < 1
                 and 0 <= a.moving_arm_prob <= 1 and 0 <= a.rest_arm_share <= 1 and a.twist_deg >= 0):
             raise TgtError(f"augment: probabilities must be in [0, 1] and scales in [0, 1): {a}")
-        return a
 
 
 NO_AUGMENT = Augment(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, moving_arm_prob=0.0, twist_deg=0.0)

@@ -93,16 +93,6 @@ def camera_to_project_axes(cam_points) -> np.ndarray:
     return p
 
 
-def known_fields(cls, d: dict | None, what: str) -> dict:
-    """A config section for dataclass `cls` as a dict, refusing keys it has no field for."""
-    d = dict(d or {})
-    names = {f.name for f in fields(cls)}
-    unknown = set(d) - names
-    if unknown:
-        raise TgtError(f"unknown {what}(s) {sorted(unknown)}; accepted: {sorted(names)}")
-    return d
-
-
 @dataclass(frozen=True)
 class CameraRanges:
     """TED-like camera placement around a speaker facing +z (pelvis at the origin). Each field is a
@@ -116,19 +106,13 @@ class CameraRanges:
     roll_deg: tuple[float, float] = (-3.0, 3.0)
     focal_px: tuple[float, float] = (1000.0, 3000.0)  # at 1280x720
 
-    @classmethod
-    def from_dict(cls, d: dict | None) -> "CameraRanges":
-        d = known_fields(cls, d, "camera range")
-        out = {}
-        for k, v in d.items():
-            lo, hi = (float(x) for x in v)
+    def __post_init__(self):
+        for f in fields(self):
+            lo, hi = getattr(self, f.name)
             if hi < lo:
-                raise TgtError(f"camera range {k}: high {hi} below low {lo}")
-            out[k] = (lo, hi)
-        r = cls(**out)
-        if r.distance_m[0] <= 0.3 or r.focal_px[0] <= 0:
+                raise TgtError(f"camera range {f.name}: high {hi} below low {lo}")
+        if self.distance_m[0] <= 0.3 or self.focal_px[0] <= 0:
             raise TgtError("camera ranges: distance must exceed 0.3 m and focal length be positive")
-        return r
 
     def as_dict(self) -> dict:
         return {f.name: list(getattr(self, f.name)) for f in fields(self)}

@@ -19,7 +19,7 @@ import numpy as np
 from tgt_dataset.errors import InputError, TgtError
 from tgt_dataset.skeletons import CANONICAL, to_canonical
 
-from .cameras import CameraRanges, camera_to_project_axes, known_fields, sample_cameras, world_to_camera
+from .cameras import CameraRanges, camera_to_project_axes, sample_cameras, world_to_camera
 
 log = logging.getLogger(__name__)
 
@@ -179,14 +179,10 @@ class Noise:
     swap_prob: float = 0.02  # left/right elbows and wrists exchanged
     upper_body_prob: float = 0.3  # legs out of frame: pelvis and hips missing
 
-    @classmethod
-    def from_dict(cls, d: dict | None) -> "Noise":
-        d = known_fields(cls, d, "noise option")
-        n = cls(**{k: float(v) for k, v in d.items()})
+    def __post_init__(self):
         for k in ("drop_prob", "face_drop_prob", "swap_prob", "upper_body_prob"):
-            if not 0.0 <= getattr(n, k) <= 1.0:
-                raise TgtError(f"noise {k} must be in [0, 1], got {getattr(n, k)}")
-        return n
+            if not 0.0 <= getattr(self, k) <= 1.0:
+                raise TgtError(f"noise {k} must be in [0, 1], got {getattr(self, k)}")
 
 
 NO_NOISE = Noise(0.0, 0.0, 0.0, 0.0, 0.0)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import logging
 import time
 from contextlib import closing
-from dataclasses import fields, replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 
@@ -16,10 +16,11 @@ import pandas as pd
 from tgt_dataset.artifacts import artifact_writer, check_can_write
 from tgt_dataset.corpus import check_out_not_in_chain, read_corpus, write_overlay
 from tgt_dataset.errors import TgtError
+from tgt_dataset.params import Common, build_params, narrow
 from tgt_dataset.records import PoseSequence
 
 from .augment import Augment
-from .cameras import CameraRanges, known_fields
+from .cameras import CameraRanges
 from .data import Noise, complete_canonical, read_motion_corpus, split_clips
 from .evaluate import EvalResult, evaluate_lifter, format_table, read_eval_motion
 from .lift import LiftParams
@@ -29,12 +30,7 @@ from .temporal import NO_TEMPORAL_NOISE, TemporalNoise, TemporalParams, train_te
 from .train import TrainParams, plot_history, train_lifter
 
 log = logging.getLogger(__name__)
-from tgt_dataset.config import check_options  # noqa: E402
 from .per_video import INPUT_STREAM_KEPT_AS  # noqa: E402  (a 3D stream already in the corpus)
-
-
-def _check_keys(cfg: dict, command: str, keys: set[str]) -> None:
-    check_options(cfg, keys, command, require=True)
 
 
 def set_threads(n) -> None:
@@ -56,26 +52,22 @@ def _paths(value) -> list[Path]:
 
 
 # -- train lifter -------------------------------------------------------------------------------------------
-TRAIN_KEYS = {"data", "out", "stream", "split_by", "val_fraction", "cameras", "noise", "augment", "threads",
-              "model", "temporal", "temporal_noise"} | \
-    {f.name for f in fields(TrainParams) if f.name not in ("seed", "device")}
+@dataclass(frozen=True, kw_only=True)
+class TrainLifterOptions(TrainParams, Common):
+    """configs/train_lifter.yaml: the network and optimisation keys are TrainParams' (seed, device: common)."""
 
-
-def train_params(cfg: dict) -> TrainParams:
-    vals = {}
-    for f in fields(TrainParams):
-        if f.name in ("seed", "device"):
-            continue
-        default = getattr(TrainParams(), f.name)
-        vals[f.name] = bool(cfg[f.name]) if isinstance(default, bool) else type(default)(cfg[f.name])
-    return TrainParams(seed=int(cfg["seed"]), device=str(cfg["device"]), **vals)
-
-
-def temporal_params(d: dict | None) -> TemporalParams:
-    d = known_fields(TemporalParams, d, "temporal option")
-    base = TemporalParams()
-    vals = {k: (bool(v) if isinstance(getattr(base, k), bool) else type(getattr(base, k))(v)) for k, v in d.items()}
-    return TemporalParams(**vals)
+    data: tuple[str, ...] | str  # 3D corpus folders or motion files (a list, or comma-separated)
+    out: str
+    stream: str = "3d"
+    split_by: str = "speaker"
+    val_fraction: float = 0.2
+    model: str = "temporal"
+    temporal: TemporalParams = TemporalParams()
+    temporal_noise: TemporalNoise = TemporalNoise()
+    cameras: CameraRanges = CameraRanges()
+    noise: Noise = Noise()
+    augment: Augment = Augment()
+    threads: int = 0
 
 
 def read_training_motion(path: Path, stream: str, split_by: str) -> list:
@@ -131,30 +123,38 @@ def run_train_lifter(data: list[Path], out: Path, params: TrainParams, ranges: C
 
 
 def train_lifter_command(cfg: dict) -> None:
-    _check_keys(cfg, "train lifter", TRAIN_KEYS)
-    set_threads(cfg["threads"])
-    out = Path(cfg["out"])
+    o = build_params(TrainLifterOptions, cfg, "train lifter")
+    set_threads(o.threads)
+    out = Path(o.out)
     h = run_train_lifter(
-        data=_paths(cfg["data"]), out=out, params=train_params(cfg),
-        ranges=CameraRanges.from_dict(cfg["cameras"]), noise=Noise.from_dict(cfg["noise"]),
-        augment=Augment.from_dict(cfg["augment"]), stream=str(cfg["stream"]), split_by=str(cfg["split_by"]),
-        val_fraction=float(cfg["val_fraction"]), config=cfg, overwrite=bool(cfg["overwrite"]),
-        model=str(cfg["model"]), tparams=temporal_params(cfg["temporal"]),
-        tnoise=TemporalNoise.from_dict(cfg["temporal_noise"]))
-    print(f"model {cfg['model']}" + (f", receptive field {temporal_params(cfg['temporal']).receptive_field} frames"
-                                     if cfg["model"] == "temporal" else ""))
+        data=_paths(o.data), out=out, params=narrow(TrainParams, o), ranges=o.cameras, noise=o.noise,
+        augment=o.augment, stream=o.stream, split_by=o.split_by, val_fraction=o.val_fraction, config=cfg,
+        overwrite=o.overwrite, model=o.model, tparams=o.temporal, tnoise=o.temporal_noise)
+    print(f"model {o.model}" + (f", receptive field {o.temporal.receptive_field} frames"
+                                if o.model == "temporal" else ""))
     print(f"trained lifter: {h['parameters']:,} parameters, best val MPJPE {h['best_val_mpjpe_mm']:.1f} mm at "
           f"epoch {h['best_epoch']} of {len(h['epoch'])} ({h['train_seconds']:.0f} s) -> {out}")
 
 
 # -- lift ---------------------------------------------------------------------------------------------------
-LIFT_KEYS = {"corpus", "lifter", "out", "stream", "kinect", "kinect_depth_m", "threads", "xy_from_2d", "truth",
-             "truth_stream", "executor", "ray_address", "gpus_per_task", "resume"} | \
-    {f.name for f in fields(LiftParams)}
+@dataclass(frozen=True, kw_only=True)
+class LiftOptions(LiftParams, Common):
+    """configs/lift.yaml: the 2D cleaning, filter and network keys are LiftParams'."""
 
-
-def lift_params(cfg: dict) -> LiftParams:
-    return LiftParams(**{f.name: type(getattr(LiftParams(), f.name))(cfg[f.name]) for f in fields(LiftParams)})
+    corpus: str
+    lifter: str
+    out: str
+    stream: str = "2d"
+    kinect: bool = True
+    kinect_depth_m: float = 2.5
+    truth: str | None = None
+    truth_stream: str = "3d"
+    xy_from_2d: bool | None = None
+    threads: int = 0
+    executor: str = "local"
+    ray_address: str | None = None
+    gpus_per_task: float = 0.0
+    resume: bool | str = "auto"
 
 
 def align_truth(truth: PoseSequence | None, lifted: PoseSequence) -> tuple[np.ndarray, np.ndarray, slice] | None:
@@ -355,17 +355,15 @@ def lift_run_config(cfg: dict) -> dict:
 
 
 def lift_command(cfg: dict) -> None:
-    _check_keys(cfg, "lift", LIFT_KEYS)
-    set_threads(cfg["threads"])
-    out = Path(cfg["out"])
-    rep = run_lift(Path(cfg["corpus"]), Path(cfg["lifter"]), out, lift_params(cfg), stream=str(cfg["stream"]),
-                   kinect=bool(cfg["kinect"]), kinect_depth_m=float(cfg["kinect_depth_m"]),
-                   device=str(cfg["device"]), config=lift_run_config(cfg), overwrite=bool(cfg["overwrite"]),
-                   xy_from_2d=cfg["xy_from_2d"], truth_dir=Path(cfg["truth"]) if cfg["truth"] else None,
-                   truth_stream=str(cfg["truth_stream"]), workers=int(cfg.get("workers") or 1),
-                   executor=str(cfg.get("executor") or "local"), ray_address=cfg.get("ray_address") or None,
-                   threads=int(cfg["threads"] or 0), gpus_per_task=float(cfg.get("gpus_per_task") or 0),
-                   resume=cfg.get("resume", "auto"))
+    o = build_params(LiftOptions, cfg, "lift")
+    set_threads(o.threads)
+    out = Path(o.out)
+    rep = run_lift(Path(o.corpus), Path(o.lifter), out, narrow(LiftParams, o), stream=o.stream, kinect=o.kinect,
+                   kinect_depth_m=o.kinect_depth_m, device=o.device, config=lift_run_config(cfg),
+                   overwrite=o.overwrite, xy_from_2d=o.xy_from_2d, truth_dir=Path(o.truth) if o.truth else None,
+                   truth_stream=o.truth_stream, workers=o.workers or 1, executor=o.executor,
+                   ray_address=o.ray_address or None, threads=o.threads, gpus_per_task=o.gpus_per_task,
+                   resume=o.resume)
     reproj = rep["reprojection_px"].mean()
     line = truth_summary(rep)
     if line:
@@ -375,55 +373,64 @@ def lift_command(cfg: dict) -> None:
 
 
 # -- eval lifter --------------------------------------------------------------------------------------------
-EVAL_KEYS = {"lifter", "input", "stream", "camera_seed", "max_poses", "max_fps", "noisy", "upper_body",
-             "cameras", "out", "threads", "xy_from_2d", "chain", "lift", "chunk_frames"}
+@dataclass(frozen=True, kw_only=True)
+class EvalLifterOptions(Common):
+    """configs/eval_lifter.yaml."""
 
-
-def lift_params_from(overrides: dict | None) -> LiftParams:
-    """LiftParams defaults (those of configs/lift.yaml) with some overridden."""
-    d = known_fields(LiftParams, overrides, "lift option")
-    base = LiftParams()
-    return LiftParams(**{k: type(getattr(base, k))(v) for k, v in d.items()})
+    lifter: str
+    input: tuple[str, ...] | str  # a corpus or 3D file, or several (a list, or comma-separated)
+    stream: str = "3d"
+    camera_seed: int = 20240
+    cameras: dict = field(default_factory=dict)  # overrides of the lifter's training camera ranges
+    max_poses: int = 20000
+    max_fps: float = 25.0
+    noisy: bool = False
+    chain: bool = True
+    lift: LiftParams = LiftParams()
+    chunk_frames: int = 250
+    upper_body: bool = False
+    out: str | None = None
+    xy_from_2d: bool | None = None
+    threads: int = 0
 
 
 def run_eval_lifter(lifter_dir: Path, inputs: list[Path], stream: str = "3d", camera_seed: int = 20240,
                     max_poses: int = 20000, max_fps: float = 25.0, noisy: bool = False, upper_body: bool = False,
                     cameras: dict | None = None, device: str = "auto", xy_from_2d: bool | None = None,
-                    chain: bool = True, lift: dict | None = None, chunk_frames: int = 250) -> EvalResult:
+                    chain: bool = True, lift: LiftParams = LiftParams(), chunk_frames: int = 250) -> EvalResult:
     """Held-out cameras (same ranges as in training unless `cameras` overrides some) on the given motion;
     noisy: the temporal detector noise (the lifter's own training noise if it is temporal, else the default),
     for both models alike."""
     lifter = load_lifter(lifter_dir, device, xy_from_2d)
     trained = lifter.extras.get("train", {})
-    ranges = CameraRanges.from_dict({**trained.get("cameras", {}), **(cameras or {})})
-    noise = TemporalNoise.from_dict(trained.get("temporal_noise")) if noisy else NO_TEMPORAL_NOISE
+    ranges = build_params(CameraRanges, {**trained.get("cameras", {}), **(cameras or {})}, "eval lifter cameras")
+    noise = build_params(TemporalNoise, trained.get("temporal_noise"), "eval lifter") if noisy else NO_TEMPORAL_NOISE
     clips = [c for p in inputs for c in read_eval_motion(p, stream)]
     return evaluate_lifter(lifter, clips, ranges, noise, seed=camera_seed, max_poses=max_poses, max_fps=max_fps,
-                           upper_body=upper_body, lift_params=lift_params_from(lift) if chain else None,
+                           upper_body=upper_body, lift_params=lift if chain else None,
                            chunk_frames=chunk_frames)
 
 
 def eval_lifter_command(cfg: dict) -> None:
-    _check_keys(cfg, "eval lifter", EVAL_KEYS)
-    set_threads(cfg["threads"])
-    inputs = _paths(cfg["input"])
+    o = build_params(EvalLifterOptions, cfg, "eval lifter")
+    set_threads(o.threads)
+    inputs = _paths(o.input)
     if not inputs:
         raise TgtError("eval lifter: input= names nothing (a corpus folder or a .bvh/.csv/.npz file)")
-    res = run_eval_lifter(Path(cfg["lifter"]), inputs, stream=str(cfg["stream"]), camera_seed=int(cfg["camera_seed"]),
-                          max_poses=int(cfg["max_poses"]), max_fps=float(cfg["max_fps"]), noisy=bool(cfg["noisy"]),
-                          upper_body=bool(cfg["upper_body"]), cameras=cfg["cameras"], device=str(cfg["device"]),
-                          xy_from_2d=cfg["xy_from_2d"], chain=bool(cfg["chain"]), lift=cfg["lift"],
-                          chunk_frames=int(cfg["chunk_frames"]))
-    print(f"{res.poses} poses from {res.clips} clip(s), held-out cameras (seed {cfg['camera_seed']}), "
-          f"{'detector-like noisy' if cfg['noisy'] else 'exact'} 2D{', upper-body mode' if cfg['upper_body'] else ''}, "
-          f"{'the tgt lift chain (filters, repair)' if cfg['chain'] else 'the network alone'}")
+    res = run_eval_lifter(Path(o.lifter), inputs, stream=o.stream, camera_seed=o.camera_seed, max_poses=o.max_poses,
+                          max_fps=o.max_fps, noisy=o.noisy, upper_body=o.upper_body, cameras=o.cameras,
+                          device=o.device, xy_from_2d=o.xy_from_2d, chain=o.chain, lift=o.lift,
+                          chunk_frames=o.chunk_frames)
+    print(f"{res.poses} poses from {res.clips} clip(s), held-out cameras (seed {o.camera_seed}), "
+          f"{'detector-like noisy' if o.noisy else 'exact'} 2D{', upper-body mode' if o.upper_body else ''}, "
+          f"{'the tgt lift chain (filters, repair)' if o.chain else 'the network alone'}")
     print(format_table(res))
-    if cfg.get("out"):
-        out = Path(cfg["out"])
-        check_can_write(out, bool(cfg["overwrite"]))
-        with artifact_writer(out, "eval_lifter", inputs={"lifter": cfg["lifter"],
+    if o.out:
+        out = Path(o.out)
+        check_can_write(out, o.overwrite)
+        with artifact_writer(out, "eval_lifter", inputs={"lifter": o.lifter,
                                                           **{f"input{i}": p for i, p in enumerate(inputs)}},
-                             config=cfg, overwrite=bool(cfg["overwrite"])) as w:
+                             config=cfg, overwrite=o.overwrite) as w:
             w.write_json("metrics.json", {"mpjpe_mm": res.mpjpe_mm, "p_mpjpe_mm": res.p_mpjpe_mm,
                                           "mpjve_mm": res.mpjve_mm, "jerk_ratio": res.jerk_ratio,
                                           "accel_ratio": res.accel_ratio, "true_jerk": res.true_jerk,

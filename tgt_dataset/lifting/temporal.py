@@ -30,7 +30,7 @@ from tgt_dataset.errors import TgtError
 from tgt_dataset.timeseries import fill_gaps
 
 from .augment import Augment, augment_sequences
-from .cameras import CameraRanges, camera_to_project_axes, known_fields, sample_cameras
+from .cameras import CameraRanges, camera_to_project_axes, sample_cameras
 from .data import IN_IDX, J, LOWER_IDX, N_CANON, OUT_IDX, MotionClip, Standardiser, network_targets
 from .train import record_epoch
 
@@ -74,16 +74,12 @@ class TemporalNoise:
     upper_body_prob: float = 0.3  # legs out of frame: pelvis and hips missing for the window
     clean_prob: float = 0.1  # windows left exact, confidence 1 (the exact-2D evaluation protocol)
 
-    @classmethod
-    def from_dict(cls, d: dict | None) -> "TemporalNoise":
-        d = known_fields(cls, d, "temporal noise option")
-        n = cls(**{k: float(v) for k, v in d.items()})
+    def __post_init__(self):
         for k in ("face_drop_prob", "upper_body_prob", "clean_prob", "drop_rate", "swap_rate", "absent_rate"):
-            if not 0.0 <= getattr(n, k) <= 1.0:
-                raise TgtError(f"temporal noise {k} must be in [0, 1], got {getattr(n, k)}")
-        if n.drop_len < 1 or n.swap_len < 1 or n.bias_s <= 0:
+            if not 0.0 <= getattr(self, k) <= 1.0:
+                raise TgtError(f"temporal noise {k} must be in [0, 1], got {getattr(self, k)}")
+        if self.drop_len < 1 or self.swap_len < 1 or self.bias_s <= 0:
             raise TgtError("temporal noise: drop_len and swap_len must be >= 1 frame, bias_s positive")
-        return n
 
 
 NO_TEMPORAL_NOISE = TemporalNoise(0.0, 0.0, 0.5, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0)
