@@ -5,24 +5,33 @@ import sys
 import numpy as np
 import pytest
 
+from tgt_dataset.corpus import read_corpus
 from tgt_dataset.errors import TgtError
 from tgt_dataset.release.build import build_release, verify_release
 from tgt_dataset.release.loader import GestureTypeDataset, collate_padded
+from tgt_dataset.testing import tiny_corpus
 
 CITE = "@misc{x, title={t}}"
+
+
+@pytest.fixture(scope="module")
+def corpus(tmp_path_factory):
+    """3 videos of one segment (train, val, test), each a Beat, an Imagistic gesture with two representative
+    words and a No-Gesture of 25 frames."""
+    return tiny_corpus(tmp_path_factory.mktemp("release") / "corpus", remark_words=2)
 
 
 def make(corpus, root, version="1.0.0"):
     return build_release(version, corpus, root, {}, name="TGT test", license="mit", citation=CITE)
 
 
-def test_release_is_reproducible_and_verifiable(tiny_corpus, tmp_path):
-    a = make(tiny_corpus, tmp_path / "a")
-    b = make(tiny_corpus, tmp_path / "b")
+def test_release_is_reproducible_and_verifiable(corpus, tmp_path):
+    a = make(corpus, tmp_path / "a")
+    b = make(corpus, tmp_path / "b")
     assert (a / "checksums.sha256").read_text() == (b / "checksums.sha256").read_text()
     assert verify_release(a) == []
     with pytest.raises(TgtError, match="immutable"):
-        make(tiny_corpus, tmp_path / "a")
+        make(corpus, tmp_path / "a")
     # corrupt one byte of a data file: verify must name it
     f = next((a / "data").glob("train-*.parquet"))
     data = bytearray(f.read_bytes())
@@ -34,23 +43,26 @@ def test_release_is_reproducible_and_verifiable(tiny_corpus, tmp_path):
     assert any("not in checksums" in p for p in verify_release(a))
 
 
-def test_release_contents(tiny_corpus, tmp_path):
-    r = make(tiny_corpus, tmp_path / "rel")
+def test_release_contents(corpus, tmp_path):
+    r = make(corpus, tmp_path / "rel")
     card = (r / "README.md").read_text()
     assert card.startswith("---\nlicense: mit") and "## Schema" in card and "## Citation" in card
     assert "First release" in (r / "CHANGELOG.md").read_text()
     with open(r / "ted_gesture_type.pickle", "rb") as f:
         ted = pickle.load(f)
-    assert len(ted) == 9 and len(ted["gesture_id"]) == 9
-    assert ted["skeletons"][0].shape[1:] == (25, 3) and ted["remark"][1] == "big wall"
-    r2 = make(tiny_corpus, tmp_path / "rel", version="1.1.0")
+    gestures = read_corpus(corpus).gestures()
+    assert len(ted) == 9 and ted["gesture_type"] == [g.type for g in gestures]
+    assert ted["remark"] == [" ".join(g.words) for g in gestures] and len(ted["remark"][1].split()) == 2
+    assert [s.shape for s in ted["skeletons"]] == [(25, 25, 3)] * 9  # 25 frames of the 25 TED joints
+    r2 = make(corpus, tmp_path / "rel", version="1.1.0")
     assert "## 1.0.0" in (r2 / "CHANGELOG.md").read_text()
     with pytest.raises(TgtError, match="X.Y.Z"):
-        make(tiny_corpus, tmp_path / "rel", version="v2")
+        make(corpus, tmp_path / "rel", version="v2")
 
 
-def test_release_loads_with_datasets_alone_in_fresh_process(tiny_corpus, tmp_path):
-    r = make(tiny_corpus, tmp_path / "rel")
+def test_release_loads_with_datasets_alone_in_fresh_process(corpus, tmp_path):
+    r = make(corpus, tmp_path / "rel")
+    remark = list(read_corpus(corpus).gestures()[1].words)  # the train split's Imagistic gesture
     code = (
         "import sys, datasets\n"
         f"ds = datasets.load_dataset({str(r)!r})\n"
@@ -64,15 +76,16 @@ def test_release_loads_with_datasets_alone_in_fresh_process(tiny_corpus, tmp_pat
                               "HOME": str(tmp_path)})
     assert out.returncode == 0, out.stderr[-2000:]
     assert "['test', 'train', 'validation'] ['Beat', 'Imagistic', 'No-Gesture'] 3" in out.stdout
-    assert "(25, 13, 3) ['big', 'wall']" in out.stdout
+    assert f"(25, 13, 3) {remark}" in out.stdout
 
 
-def test_torch_loader(tiny_corpus, tmp_path):
-    r = make(tiny_corpus, tmp_path / "rel")
+def test_torch_loader(corpus, tmp_path):
+    r = make(corpus, tmp_path / "rel")
     ds = GestureTypeDataset(r, "train")
     assert len(ds) == 3
     item = ds[1]
-    assert item["pose"].shape == (25, 13, 3) and item["label"] == 1 and item["remark"] == ["big", "wall"]
+    assert item["pose"].shape == (25, 13, 3) and item["label"] == 1
+    assert item["remark"] == list(read_corpus(corpus).gestures()[1].words)
     batch = collate_padded([ds[0], ds[1]])
     assert batch["pose"].shape[0] == 2 and batch["mask"].any()
     np.testing.assert_array_equal(batch["label"].numpy(), [0, 1])

@@ -1,61 +1,27 @@
-"""Small annotated corpora written with write_corpus: phrases whose words decide their gesture type."""
+"""The training tests' corpus: tgt_dataset.testing's tiny corpus as text (words and gestures, no poses, 3 concepts),
+6 videos of 4 segments of 4 gestures of types drawn at random, all in the train split (re-split by video)."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
-from tgt_dataset.artifacts import artifact_writer
-from tgt_dataset.corpus import CorpusData, write_corpus
-from tgt_dataset.records import GestureAnnotation, Segment, WordTiming
+from tgt_dataset.testing import tiny_corpus
 
-IMAGISTIC = [("a", "big", "ball"), ("the", "round", "circle"), ("a", "tall", "tower"), ("the", "long", "road"),
-             ("a", "small", "box"), ("the", "wide", "river")]
-BEAT = [("really", "important"), ("never", "ever"), ("very", "much"), ("truly", "key")]
-NONE = [("um", "so"), ("well", "then"), ("you", "know"), ("and", "uh")]
+TEXT = dict(videos=6, segments_per_video=4, gestures_per_segment=4, order="random", concepts=3, streams=(),
+            splits=("train",))
 
 
-def make_corpus_data(n_videos: int = 6, segs_per_video: int = 4, phrases: int = 4, seed: int = 0,
-                     gap: bool = False) -> CorpusData:
-    rng = np.random.default_rng(seed)
-    segments, gestures = [], []
-    kinds = [("Imagistic", IMAGISTIC), ("Beat", BEAT), ("No-Gesture", NONE)]
-    for v in range(n_videos):
-        t = 0.0
-        for s in range(segs_per_video):
-            sid = f"v{v}_s{s}"
-            start, words = t, []
-            for p in range(phrases):
-                kind, pool = kinds[int(rng.integers(3))]
-                phrase = pool[int(rng.integers(len(pool)))]
-                g0 = t
-                for w in phrase:
-                    words.append(WordTiming(w, t, t + 0.3))
-                    t += 0.35
-                remark = (phrase[-1],) if kind == "Imagistic" else ()
-                gestures.append(GestureAnnotation(segment=sid, start=g0, end=t, type=kind, words=remark,
-                                                  id=f"{sid}_g{p}", source="ground_truth"))
-                if gap:  # an unannotated word between spans
-                    words.append(WordTiming("like", t, t + 0.3))
-                    t += 0.35
-            segments.append(Segment(id=sid, video=f"vid{v}", speaker=f"spk{v}", start=start, end=t,
-                                    words=tuple(words), split="train"))
-            t += 1.0
-    return CorpusData(segments=segments, gestures=gestures)
+def text_corpus(path, **options):
+    """A text corpus like the fixture's, `options` (tiny_corpus's) changing it."""
+    return tiny_corpus(path, stage="test_corpus", **{**TEXT, **options})
 
 
-def write_tiny_corpus(path, **kw):
-    with artifact_writer(path, "test_corpus") as w:
-        write_corpus(w, make_corpus_data(**kw))
-    return path
+@pytest.fixture(scope="session")
+def training_corpus(tmp_path_factory):
+    return text_corpus(tmp_path_factory.mktemp("corpus") / "corpus")
 
 
 @pytest.fixture(scope="session")
 def corpus_writer():
-    """write_tiny_corpus(path, **kw) -> path (tests that need their own small corpus)."""
-    return write_tiny_corpus
-
-
-@pytest.fixture(scope="session")
-def tiny_corpus(tmp_path_factory):
-    return write_tiny_corpus(tmp_path_factory.mktemp("corpus") / "corpus")
+    """text_corpus(path, **options) -> path (tests that need their own small corpus)."""
+    return text_corpus

@@ -12,15 +12,15 @@ TINY = ["encoder=tiny", "progress=false", "lr=0.01"]
 
 
 @pytest.fixture(scope="module")
-def work(tiny_corpus, tmp_path_factory):
+def work(training_corpus, tmp_path_factory):
     w = tmp_path_factory.mktemp("work")
-    run(["train", "classifier", f"work={w}", f"corpus={tiny_corpus}", "epochs=10", *TINY])
-    run(["train", "word-selector", f"work={w}", f"corpus={tiny_corpus}", "epochs=10", *TINY])
+    run(["train", "classifier", f"work={w}", f"corpus={training_corpus}", "epochs=10", *TINY])
+    run(["train", "word-selector", f"work={w}", f"corpus={training_corpus}", "epochs=10", *TINY])
     return w
 
 
-def test_train_commands_print_their_summary(work, tiny_corpus, capsys, tmp_path):
-    run(["train", "classifier", f"work={work}", f"corpus={tiny_corpus}", f"out={tmp_path}/c", "epochs=2",
+def test_train_commands_print_their_summary(work, training_corpus, capsys, tmp_path):
+    run(["train", "classifier", f"work={work}", f"corpus={training_corpus}", f"out={tmp_path}/c", "epochs=2",
          "augmentation.factor=2", "window=3", *TINY])
     last = capsys.readouterr().out.strip().splitlines()[-1]
     assert re.fullmatch(rf"classifier {tmp_path}/c: test macro-F1 \d\.\d{{3}} \(no window \d\.\d{{3}}\), "
@@ -44,8 +44,8 @@ def test_predict_prints_each_word(work, capsys):
     assert re.fullmatch(r"7 words: Beat \d, Imagistic \d, No-Gesture \d", lines[-1])
 
 
-def test_eval_prints_baselines_ablation_and_the_last_line(work, tiny_corpus, capsys):
-    run(["eval", "classifier", f"work={work}", f"corpus={tiny_corpus}", "ablation_finetune=false", "progress=false"])
+def test_eval_prints_baselines_ablation_and_the_last_line(work, training_corpus, capsys):
+    run(["eval", "classifier", f"work={work}", f"corpus={training_corpus}", "ablation_finetune=false", "progress=false"])
     out = capsys.readouterr().out
     lines = out.strip().splitlines()
     assert re.fullmatch(r"macro-F1 \d\.\d{3} majority \d\.\d{3} bow-logreg \d\.\d{3}", lines[-1]), lines[-1]
@@ -62,7 +62,7 @@ def test_eval_prints_baselines_ablation_and_the_last_line(work, tiny_corpus, cap
 
 
 def test_eval_on_another_corpus_uses_all_of_it(work, corpus_writer, tmp_path, capsys):
-    other = corpus_writer(tmp_path / "other", n_videos=3, seed=7)
+    other = corpus_writer(tmp_path / "other", videos=3, seed=7)
     run(["eval", "classifier", f"work={work}", f"corpus={other}", "ablation=false", "out=null",
          "word_selector=null", "progress=false"])
     lines = capsys.readouterr().out.strip().splitlines()
@@ -70,53 +70,51 @@ def test_eval_on_another_corpus_uses_all_of_it(work, corpus_writer, tmp_path, ca
     assert not any(l.startswith("ablation") for l in lines)
 
 
-def test_bad_options_fail_in_one_line(work, tiny_corpus):
+def test_bad_options_fail_in_one_line(work, training_corpus):
     from hydra.errors import HydraException
 
     with pytest.raises((TgtError, HydraException)):
         run(["train", "classifier", f"work={work}", "+colour=red"])
     with pytest.raises(TgtError, match="mode="):
-        run(["train", "classifier", f"work={work}", f"corpus={tiny_corpus}", "mode=quick", "out=/tmp/x-never", *TINY])
+        run(["train", "classifier", f"work={work}", f"corpus={training_corpus}", "mode=quick", "out=/tmp/x-never", *TINY])
     with pytest.raises(TgtError, match="not a local model folder"):
-        run(["train", "classifier", f"work={work}", f"corpus={tiny_corpus}", "encoder=/nonexistent",
+        run(["train", "classifier", f"work={work}", f"corpus={training_corpus}", "encoder=/nonexistent",
              "out=/tmp/x-never"])
 
 
 @pytest.mark.slow
-def test_eval_with_fine_tuned_rows(work, tiny_corpus, capsys):
-    run(["eval", "classifier", f"work={work}", f"corpus={tiny_corpus}", "ablation_finetune=true", "out=null",
+def test_eval_with_fine_tuned_rows(work, training_corpus, capsys):
+    run(["eval", "classifier", f"work={work}", f"corpus={training_corpus}", "ablation_finetune=true", "out=null",
          "progress=false"])
     lines = capsys.readouterr().out.strip().splitlines()
     ft = [l for l in lines if l.startswith("finetune")]
     assert len(ft) == 2 and all("retrained" in l for l in ft)
 
 
-def test_ablation_over_seeds(work, tiny_corpus):
+def test_ablation_over_seeds(work, training_corpus):
     from training.evaluate import evaluate_classifier
 
-    r = evaluate_classifier(work / "models" / "classifier", tiny_corpus, finetune_ablation=False, ablation_seeds=2,
+    r = evaluate_classifier(work / "models" / "classifier", training_corpus, finetune_ablation=False, ablation_seeds=2,
                             progress=False)
     frozen = [row for row in r["ablation"] if row["mode"] == "frozen"]
     assert all(row["seeds"] == 2 and row["window_sd"] >= 0 for row in frozen)
     assert frozen[0]["source"] == "this model" and frozen[0]["train_s"] > 0  # its second seed was trained
 
 
-NEW_WORDS = {"big": "colossal", "round": "spherical", "box": "crate"}  # words the tiny corpus never has
+NEW_WORDS = {"huge": "colossal", "ball": "orb", "climb": "ascend"}  # words the tiny corpus never has
 
 
-def test_eval_reports_words_never_seen_in_training(work, corpus_writer, tmp_path, capsys):
+def test_eval_reports_words_never_seen_in_training(work, tmp_path, capsys):
     from dataclasses import replace
 
-    from tgt_dataset.artifacts import artifact_writer
-    from tgt_dataset.corpus import write_corpus
-    from tests.training.conftest import make_corpus_data
+    from tgt_dataset.testing import tiny_corpus_data, write_corpus_artifact
+    from tests.training.conftest import TEXT
 
-    data = make_corpus_data(n_videos=3, seed=7)
+    data = tiny_corpus_data(**{**TEXT, "seed": 7})
     segs = [replace(s, words=tuple(replace(w, text=NEW_WORDS.get(w.text, w.text)) for w in s.words))
             for s in data.segments]
     gestures = [replace(g, words=tuple(NEW_WORDS.get(w, w) for w in g.words)) for g in data.gestures]
-    with artifact_writer(tmp_path / "new_words", "test_corpus") as w:
-        write_corpus(w, replace(data, segments=segs, gestures=gestures))
+    write_corpus_artifact(tmp_path / "new_words", replace(data, segments=segs, gestures=gestures), "test_corpus")
     n_new = sum(w.text in NEW_WORDS.values() for s in segs for w in s.words)
     n_remark = sum(w in NEW_WORDS.values() for g in gestures for w in g.words)
     distinct = len({w.text for s in segs for w in s.words} & set(NEW_WORDS.values()))

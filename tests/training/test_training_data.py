@@ -32,8 +32,8 @@ def test_bad_uncovered_policy():
         word_labels([], [], uncovered="beat")
 
 
-def test_examples_from_corpus(tiny_corpus):
-    corpus = read_corpus(tiny_corpus)
+def test_examples_from_corpus(training_corpus):
+    corpus = read_corpus(training_corpus)
     ex = examples_from_corpus(corpus)
     assert len(ex) == 24
     e = ex[0]
@@ -42,7 +42,7 @@ def test_examples_from_corpus(tiny_corpus):
     gs = sorted(corpus.gestures(e.id), key=lambda x: x.start)
     assert e.remark == tuple(w for x in gs if x.type == "Imagistic" for w in x.words) and e.remark
     with pytest.raises(TgtError, match="no gesture annotations"):
-        examples_from_corpus(read_corpus(tiny_corpus), sources=["crowd:"])
+        examples_from_corpus(read_corpus(training_corpus), sources=["crowd:"])
 
 
 def _texts(n_videos, per_video, split="train"):

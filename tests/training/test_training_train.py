@@ -16,10 +16,10 @@ FAST = TrainSettings(epochs=10, progress=False)
 
 
 @pytest.fixture(scope="module")
-def trained(tiny_corpus, tmp_path_factory):
+def trained(training_corpus, tmp_path_factory):
     d = tmp_path_factory.mktemp("trained")
-    m = train_classifier(tiny_corpus, d / "clf", encoder="tiny", settings=FAST)
-    s = train_word_selector(tiny_corpus, d / "sel", encoder="tiny", settings=TrainSettings(epochs=10, progress=False))
+    m = train_classifier(training_corpus, d / "clf", encoder="tiny", settings=FAST)
+    s = train_word_selector(training_corpus, d / "sel", encoder="tiny", settings=TrainSettings(epochs=10, progress=False))
     return d, m, s
 
 
@@ -63,16 +63,16 @@ def test_word_selector_learns_and_records_its_threshold(trained):
     assert 0 < s["threshold"] < 1
 
 
-def test_training_is_reproducible(trained, tiny_corpus, tmp_path):
+def test_training_is_reproducible(trained, training_corpus, tmp_path):
     d = trained[0]
-    train_classifier(tiny_corpus, tmp_path / "again", encoder="tiny", settings=FAST)
+    train_classifier(training_corpus, tmp_path / "again", encoder="tiny", settings=FAST)
     for f in ("model.safetensors", "word_head.safetensors"):
         assert (tmp_path / "again" / f).read_bytes() == (d / "clf" / f).read_bytes()
     a = json.loads((tmp_path / "again" / "metrics.json").read_text())
     assert a == json.loads((d / "clf" / "metrics.json").read_text())
 
 
-def test_refuses_to_overwrite_and_leaves_nothing_on_bad_input(trained, tiny_corpus, corpus_writer, tmp_path,
+def test_refuses_to_overwrite_and_leaves_nothing_on_bad_input(trained, training_corpus, corpus_writer, tmp_path,
                                                                monkeypatch):
     import training.train as train_module
 
@@ -82,8 +82,8 @@ def test_refuses_to_overwrite_and_leaves_nothing_on_bad_input(trained, tiny_corp
     with monkeypatch.context() as m:
         m.setattr(train_module, "fit_classifier", must_not_train)  # refused before training, not after
         with pytest.raises(ArtifactExistsError):
-            train_classifier(tiny_corpus, trained[0] / "clf", encoder="tiny", settings=FAST)
-    bare = corpus_writer(tmp_path / "bare", n_videos=2)
+            train_classifier(training_corpus, trained[0] / "clf", encoder="tiny", settings=FAST)
+    bare = corpus_writer(tmp_path / "bare", videos=2)
     import pandas as pd
 
     g = pd.read_parquet(bare / "gestures.parquet")
@@ -94,7 +94,7 @@ def test_refuses_to_overwrite_and_leaves_nothing_on_bad_input(trained, tiny_corp
 
 
 def test_unlabelled_words_are_left_out(corpus_writer, tmp_path):
-    corpus = corpus_writer(tmp_path / "gappy", n_videos=4, gap=True)
+    corpus = corpus_writer(tmp_path / "gappy", videos=4, gap_words=True)
     m = train_classifier(corpus, tmp_path / "m", encoder="tiny", settings=TrainSettings(epochs=2, progress=False))
     from tgt_dataset.corpus import read_corpus
 
