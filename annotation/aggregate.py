@@ -227,16 +227,26 @@ def aggregate(method: str, item, worker, label, n_items: int, n_workers: int, n_
     return fns[method](item, worker, label, n_items, n_workers, n_classes, **options)
 
 
-def em_options(method: str, em: dict) -> dict:
+@dataclass(frozen=True)
+class EMParams:
+    """The EM settings of dawid_skene and one_coin (configs/annotate_aggregate.yaml `em`)."""
+
+    max_iter: int = 100
+    tol: float = 1e-6
+    prior_diag: float = 2.0  # one_coin: the Beta prior's a (prior_correct)
+    prior_off: float = 1.0  # one_coin: its b (prior_wrong)
+    class_prior_strength: float = 1.0
+
+
+def em_options(method: str, em: EMParams) -> dict:
     """The keyword options of `aggregate(method, ...)` from the `em` settings (prior_diag / prior_off are
-    one_coin's prior_correct / prior_wrong; majority takes none). Missing settings get these defaults."""
+    one_coin's prior_correct / prior_wrong; majority takes none)."""
     if method == "majority":
         return {}
-    base = {"max_iter": int(em.get("max_iter", 100)), "tol": float(em.get("tol", 1e-6)),
-            "class_prior_strength": float(em.get("class_prior_strength", 1.0))}
+    base = {"max_iter": em.max_iter, "tol": em.tol, "class_prior_strength": em.class_prior_strength}
     if method == "one_coin":
-        return {**base, "prior_correct": float(em.get("prior_diag", 2.0)), "prior_wrong": float(em.get("prior_off", 1.0))}
-    return {**base, "prior_diag": float(em.get("prior_diag", 2.0)), "prior_off": float(em.get("prior_off", 1.0))}
+        return {**base, "prior_correct": em.prior_diag, "prior_wrong": em.prior_off}
+    return {**base, "prior_diag": em.prior_diag, "prior_off": em.prior_off}
 
 
 def encode(values) -> tuple[np.ndarray, list]:

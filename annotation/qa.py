@@ -17,6 +17,7 @@ from __future__ import annotations
 import logging
 import shutil
 import subprocess
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +25,7 @@ import pandas as pd
 
 from tgt_dataset.corpus import read_corpus
 from tgt_dataset.errors import TgtError
+from tgt_dataset.params import Common, build_params
 from tgt_dataset.qa.viewer import (DEFAULT_BIND, ViewerStartError, check_bind, check_port, find_viewer,  # noqa: F401
                                    open_viewer, preflight, rrd_written_atomically, screenshot_command, viewer_env)
 from tgt_dataset.records import GESTURE_TYPES
@@ -32,9 +34,23 @@ from tgt_dataset.skeletons import get_skeleton
 log = logging.getLogger(__name__)
 
 TYPE_RGB = {"Beat": (59, 130, 246), "Imagistic": (34, 197, 94), "No-Gesture": (156, 163, 175)}
-QA_KEYS = {"corpus", "segment", "annotations", "out", "video_dir", "stream_2d", "stream_3d", "spawn", "screenshot",
-           "bind", "port"}
-from tgt_dataset.config import check_options  # noqa: E402
+
+
+@dataclass(frozen=True, kw_only=True)
+class QAOptions(Common):
+    """configs/qa_annotations.yaml ("" or null: no annotations, video or screenshot)."""
+
+    corpus: str
+    annotations: str | None
+    out: str
+    segment: str | None = ""
+    video_dir: str | None = None
+    stream_2d: str = "2d"
+    stream_3d: str = "3d"
+    spawn: bool = False
+    bind: str | None = DEFAULT_BIND
+    port: int = 0
+    screenshot: str | None = None
 
 
 def bones(skeleton_name: str) -> list[tuple[int, int]]:
@@ -225,32 +241,32 @@ def pick_segment(corpus, requested: str) -> str:
 
 
 def qa_annotations_command(cfg: dict) -> None:
-    check_options(cfg, QA_KEYS, "qa annotations")
-    out = Path(cfg["out"])
+    o = build_params(QAOptions, cfg, "qa annotations")
+    out = Path(o.out)
     if out.suffix != ".rrd":
         raise TgtError(f"qa annotations: out must end in .rrd, got {out}")
-    png = Path(cfg["screenshot"]) if cfg["screenshot"] not in (None, "", "null") else None
+    png = Path(o.screenshot) if o.screenshot not in (None, "", "null") else None
     for p in [out] + ([png] if png else []):
-        if p.exists() and not cfg["overwrite"]:
+        if p.exists() and not o.overwrite:
             raise TgtError(f"{p} already exists; pass overwrite=true to replace it")
-    bind, port = check_bind(cfg.get("bind")), check_port(cfg.get("port") or 0)
-    spawn = bool(cfg["spawn"])
+    bind, port = check_bind(o.bind), check_port(o.port)
+    spawn = o.spawn
     if spawn:
         preflight(bind, port)  # the viewer and a display exist: else one line, and nothing written
-    corpus = read_corpus(cfg["corpus"])
-    sid = pick_segment(corpus, str(cfg["segment"] or ""))
+    corpus = read_corpus(o.corpus)
+    sid = pick_segment(corpus, o.segment or "")
     judgements = None
-    if cfg["annotations"] not in (None, "", "null"):
+    if o.annotations not in (None, "", "null"):
         from .judgements import read_judgements
 
-        ann = Path(cfg["annotations"])
+        ann = Path(o.annotations)
         if ann.exists():
             judgements = read_judgements(ann)
         else:
             log.warning("annotations %s not found: workers' spans are not shown", ann)
     out.parent.mkdir(parents=True, exist_ok=True)
-    video_dir = Path(cfg["video_dir"]) if cfg["video_dir"] not in (None, "", "null") else None
-    shown = build_recording(out, corpus, sid, judgements, video_dir, str(cfg["stream_2d"]), str(cfg["stream_3d"]))
+    video_dir = Path(o.video_dir) if o.video_dir not in (None, "", "null") else None
+    shown = build_recording(out, corpus, sid, judgements, video_dir, o.stream_2d, o.stream_3d)
     how = ""
     if png:
         png.parent.mkdir(parents=True, exist_ok=True)

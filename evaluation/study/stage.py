@@ -6,11 +6,14 @@ from __future__ import annotations
 import csv
 import json
 import logging
+from dataclasses import dataclass
 from pathlib import Path
 
 from tgt_dataset.artifacts import artifact_writer, check_can_write, read_stage, read_table
+from annotation.workers import FilterParams
 from tgt_dataset.config import check_options
 from tgt_dataset.errors import InputError, TgtError
+from tgt_dataset.params import Common, build_params
 
 log = logging.getLogger(__name__)
 
@@ -20,7 +23,6 @@ EXPORT_KEYS = {"design", "question", "question_text", "systems", "pairs", "segme
                "window", "sample", "rest_pause_s", "fps", "out"}
 SIMULATE_KEYS = {"study", "truth", "raters", "bias_sd", "noise_sd", "stimulus_sd", "inattentive", "low_approval",
                  "mismatch_penalty", "tie_band", "velocity_slope", "out"}
-IMPORT_KEYS = {"study", "results", "out", "filters"}
 ANALYZE_KEYS = {"study", "imported", "alpha", "bootstrap", "include_filtered", "out"}
 
 
@@ -160,19 +162,26 @@ def simulate_command(cfg: dict) -> None:
 
 
 # -- import -------------------------------------------------------------------------------------------------
-def import_command(cfg: dict) -> None:
-    from annotation.stage import _filter_params
+@dataclass(frozen=True, kw_only=True)
+class StudyImportOptions(Common):
+    """configs/study_import.yaml: the worker filters of `tgt annotate import`, with a study's defaults."""
 
+    study: str
+    results: str
+    out: str
+    filters: FilterParams = FilterParams(attention_min_agreement=1.0, min_work_time_s=30.0)
+
+
+def import_command(cfg: dict) -> None:
     from .results import import_study
 
-    check_options(cfg, IMPORT_KEYS, "study import")
-    key = read_key(cfg["study"])
-    params = _filter_params(dict(cfg["filters"] or {}), "study import")
-    results = Path(cfg["results"])
-    check_can_write(cfg["out"], bool(cfg["overwrite"]))
-    ratings, checks, workers, report, counts = import_study(results, key, params)
-    with artifact_writer(cfg["out"], "study_import", inputs={"study": cfg["study"], "results": results}, config=cfg,
-                         overwrite=bool(cfg["overwrite"])) as w:
+    o = build_params(StudyImportOptions, cfg, "study import")
+    key = read_key(o.study)
+    results = Path(o.results)
+    check_can_write(o.out, o.overwrite)
+    ratings, checks, workers, report, counts = import_study(results, key, o.filters)
+    with artifact_writer(o.out, "study_import", inputs={"study": o.study, "results": results}, config=cfg,
+                         overwrite=o.overwrite) as w:
         w.write_table("ratings", ratings)
         w.write_table("checks", checks)
         w.write_table("workers", workers)
@@ -180,7 +189,7 @@ def import_command(cfg: dict) -> None:
         w.counts.update(counts)
     print(f"imported {counts['assignments']} assignments from {counts['workers']} workers: "
           f"{counts['filtered_assignments']} excluded ({counts['checks_failed']} of {counts['checks']} attention "
-          f"checks failed), {counts['kept_ratings']} ratings kept -> {cfg['out']} (reasons in report.md)")
+          f"checks failed), {counts['kept_ratings']} ratings kept -> {o.out} (reasons in report.md)")
 
 
 # -- analyze ------------------------------------------------------------------------------------------------

@@ -174,5 +174,5 @@ def test_bad_options_fail_loudly(crowd, imported, tmp_path):
              f"out={tmp_path / 'x'}"])
     with pytest.raises(TgtError, match="expected a `tgt annotate import` artifact"):
         run(["annotate", "aggregate", f"annotations={crowd.corpus}", f"corpus={crowd.corpus}", f"out={tmp_path / 'y'}"])
-    with pytest.raises(TgtError, match="unknown filters"):
+    with pytest.raises(TgtError, match=r"unknown option\(s\) filters\.bogus; accepted: .*filters\.min_approved"):
         run(["annotate", "import", f"results={crowd.results}", f"out={tmp_path / 'z'}", "+filters.bogus=1"])
