@@ -4,10 +4,13 @@ last."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 from tgt_dataset.artifacts import artifact_writer, check_can_write
 from tgt_dataset.errors import TgtError
+from tgt_dataset.params import Common, build_params
 from tgt_dataset.text.encoder import resolve_device
 from tgt_dataset.text.word_batches import split_words
 from tgt_dataset.workspace import work_path
@@ -18,76 +21,85 @@ from .metrics import confusion_table, plot_confusion, report_table
 from .selector import train_word_selector
 from .train import DataSettings, train_classifier
 
-COMMON = {"work", "overwrite", "seed", "device", "workers", "log_level"}
-TRAIN_KEYS = {"corpus", "out", "encoder", "mode", "epochs", "lr", "batch_size", "weight_decay", "patience",
-              "class_weights", "max_tokens", "sources", "split", "progress"}
-CLASSIFIER_KEYS = TRAIN_KEYS | {"window", "augmentation", "uncovered"}
-SELECTOR_KEYS = TRAIN_KEYS | {"texts", "threshold"}
-PREDICT_KEYS = {"model", "word_selector", "text", "window"}
-EVAL_KEYS = {"model", "corpus", "train_corpus", "encoder", "split", "ablation", "ablation_finetune",
-             "ablation_seeds", "finetune_max_words", "word_selector", "out", "progress"}
+@dataclass(frozen=True)
+class SplitOptions:
+    by: str = "auto"  # classifier: auto | field | video | speaker | text; selector: paper | <those>
+    fractions: tuple[float, float, float] = (0.8, 0.1, 0.1)  # train / val / test share when re-splitting
+    sizes: tuple[int, int, int] = (1000, 112, 279)  # paper: the selector's train / val / test texts
 
 
-def _check(cfg: dict, keys: set, command: str) -> None:
-    unknown = set(cfg) - keys - COMMON
-    if unknown:
-        raise TgtError(f"{command}: unknown option(s) {', '.join(sorted(unknown))}; "
-                       f"accepted: {', '.join(sorted(keys))}")
-    missing = keys - set(cfg)
-    if missing:
-        raise TgtError(f"{command}: missing option(s) {', '.join(sorted(missing))}")
+@dataclass(frozen=True, kw_only=True)
+class TextModelOptions(Common):
+    """The keys `tgt train classifier` and `tgt train word-selector` share (their configs say what each means)."""
+
+    corpus: str
+    out: str
+    encoder: str | None = None
+    mode: str = "frozen"
+    epochs: int | None = None
+    lr: float | None = None
+    batch_size: int | None = None
+    weight_decay: float = 0.01
+    patience: int = 4
+    class_weights: str = "balanced"
+    max_tokens: int = 256
+    sources: tuple[str, ...] = ()
+    split: SplitOptions = SplitOptions()
+    progress: bool = True
 
 
-def _settings(cfg: dict) -> TrainSettings:
-    return TrainSettings(mode=str(cfg["mode"]), epochs=cfg["epochs"], lr=cfg["lr"], batch_size=cfg["batch_size"],
-                         weight_decay=float(cfg["weight_decay"]), patience=int(cfg["patience"]),
-                         class_weights=str(cfg["class_weights"]),
-                         max_tokens=int(cfg["max_tokens"]), seed=int(cfg["seed"]),
-                         device=resolve_device(cfg["device"]), progress=bool(cfg["progress"])).resolved()
+@dataclass(frozen=True, kw_only=True)
+class ClassifierOptions(TextModelOptions):
+    """configs/train_classifier.yaml."""
+
+    window: int | Literal["auto"] = "auto"
+    augmentation: Augmentation = Augmentation()
+    uncovered: str = "ignore"
 
 
-def _data(cfg: dict, default_by: str) -> DataSettings:
-    split = dict(cfg["split"] or {})
-    unknown = set(split) - {"by", "fractions", "sizes"}
-    if unknown:
-        raise TgtError(f"split: unknown key(s) {', '.join(sorted(unknown))}; accepted: by, fractions, sizes")
-    return DataSettings(sources=tuple(cfg["sources"] or ()), uncovered=str(cfg.get("uncovered", "ignore")),
-                        split_by=str(split.get("by", default_by)),
-                        fractions=tuple(float(x) for x in split.get("fractions", (0.8, 0.1, 0.1))),
-                        sizes=tuple(int(x) for x in split.get("sizes", (1000, 112, 279))), seed=int(cfg["seed"]))
+@dataclass(frozen=True, kw_only=True)
+class SelectorOptions(TextModelOptions):
+    """configs/train_word_selector.yaml."""
+
+    class_weights: str = "none"
+    texts: str = "with_remark"
+    threshold: float | Literal["auto"] = "auto"
+    split: SplitOptions = SplitOptions(by="paper")
+
+
+def _settings(o: TextModelOptions) -> TrainSettings:
+    return TrainSettings(mode=o.mode, epochs=o.epochs, lr=o.lr, batch_size=o.batch_size, weight_decay=o.weight_decay,
+                         patience=o.patience, class_weights=o.class_weights, max_tokens=o.max_tokens, seed=o.seed,
+                         device=resolve_device(o.device), progress=o.progress).resolved()
+
+
+def _data(o: TextModelOptions, uncovered: str = "ignore") -> DataSettings:
+    return DataSettings(sources=o.sources, uncovered=uncovered, split_by=o.split.by, fractions=o.split.fractions,
+                        sizes=o.split.sizes, seed=o.seed)
 
 
 def train_classifier_command(cfg: dict) -> None:
-    _check(cfg, CLASSIFIER_KEYS, "train classifier")
-    aug = dict(cfg["augmentation"] or {})
-    unknown = set(aug) - {"factor", "max_shift", "substitute_prob"}
-    if unknown:
-        raise TgtError(f"augmentation: unknown key(s) {', '.join(sorted(unknown))}")
-    augmentation = Augmentation(factor=int(aug.get("factor", 6)), max_shift=int(aug.get("max_shift", 4)),
-                                substitute_prob=float(aug.get("substitute_prob", 0.3)))
-    s = _settings(cfg)
-    window = "auto" if str(cfg["window"]) == "auto" else int(cfg["window"])
-    m = train_classifier(cfg["corpus"], cfg["out"], encoder=cfg["encoder"], settings=s, augmentation=augmentation,
-                         window=window, data=_data(cfg, "auto"), overwrite=bool(cfg["overwrite"]),
-                         config=cfg)
+    o = build_params(ClassifierOptions, cfg, "train classifier")
+    augmentation = o.augmentation
+    s = _settings(o)
+    m = train_classifier(o.corpus, o.out, encoder=o.encoder, settings=s, augmentation=augmentation,
+                         window=o.window, data=_data(o, o.uncovered), overwrite=o.overwrite, config=cfg)
     test = m["test"]
     score = (f"test macro-F1 {test['window']['macro_f1']:.3f} (no window {test['no_window']['macro_f1']:.3f})"
              if test else "no test split")
-    print(f"classifier {cfg['out']}: {score}, val {m['val_macro_f1'] or 0:.3f}, window {m['window']}, "
+    print(f"classifier {o.out}: {score}, val {m['val_macro_f1'] or 0:.3f}, window {m['window']}, "
           f"{m['splits']['train']} train texts x{augmentation.factor}, {s.mode}, best epoch {m['best_epoch']}")
 
 
 def train_word_selector_command(cfg: dict) -> None:
-    _check(cfg, SELECTOR_KEYS, "train word-selector")
-    s = _settings(cfg)
-    thr = cfg["threshold"]
-    thr = "auto" if thr in (None, "auto") else float(thr)
-    m = train_word_selector(cfg["corpus"], cfg["out"], encoder=cfg["encoder"], settings=s, data=_data(cfg, "paper"),
-                            texts=str(cfg["texts"]), threshold=thr, overwrite=bool(cfg["overwrite"]), config=cfg)
+    o = build_params(SelectorOptions, cfg, "train word-selector")
+    s = _settings(o)
+    m = train_word_selector(o.corpus, o.out, encoder=o.encoder, settings=s, data=_data(o), texts=o.texts,
+                            threshold=o.threshold, overwrite=o.overwrite, config=cfg)
     t = m["test"]
     score = f"test F1 {t['f1']:.3f} AP {t['average_precision']:.3f}" if t else "no test split"
     sp = m["splits"]
-    print(f"word selector {cfg['out']}: {score} (threshold {m['threshold']:.2f}), "
+    print(f"word selector {o.out}: {score} (threshold {m['threshold']:.2f}), "
           f"{sp['train']}/{sp['val']}/{sp['test']} texts, {s.mode}")
 
 
@@ -103,17 +115,27 @@ def _selector_path(spec, work) -> Path | None:
     return p
 
 
+@dataclass(frozen=True, kw_only=True)
+class PredictOptions(Common):
+    """configs/predict_classifier.yaml."""
+
+    model: str
+    text: str
+    word_selector: str | None = "auto"
+    window: int | None = None
+
+
 def predict_command(cfg: dict) -> None:
     from tgt_dataset.text.model_folder import load_classifier, load_word_selector
 
-    _check(cfg, PREDICT_KEYS, "predict classifier")
-    device = resolve_device(cfg["device"])
-    words = split_words(str(cfg["text"]))
+    o = build_params(PredictOptions, cfg, "predict classifier")
+    device = resolve_device(o.device)
+    words = split_words(o.text)
     if not words:
         raise TgtError("text has no words")
-    clf = load_classifier(cfg["model"], device, None if cfg["window"] is None else int(cfg["window"]))
+    clf = load_classifier(o.model, device, o.window)
     pred = clf.predict_words(words)
-    sp = _selector_path(cfg["word_selector"], cfg["work"])
+    sp = _selector_path(o.word_selector, o.work)
     scores = load_word_selector(sp, device).score_words(words) if sp else None
     width = max(len(w) for w in words) + 2
     head = f"{'word'.ljust(width)}{'type':<12}" + "".join(f"{l:>12}" for l in clf.labels)
@@ -164,23 +186,38 @@ def selector_unseen_line(u: dict) -> str:
             f"word-prior baseline F1 {p['f1']:.3f} AP {p['average_precision']:.3f} (recall {p['recall']:.3f})")
 
 
+@dataclass(frozen=True, kw_only=True)
+class EvalClassifierOptions(Common):
+    """configs/eval_classifier.yaml."""
+
+    model: str
+    corpus: str
+    out: str | None
+    train_corpus: str | None = None
+    encoder: str | None = None
+    split: str = "auto"
+    ablation: bool = True
+    ablation_finetune: bool | Literal["auto"] = "auto"
+    finetune_max_words: int = 2000
+    ablation_seeds: int = 1
+    word_selector: str | None = "auto"
+    progress: bool = True
+
+
 def eval_classifier_command(cfg: dict) -> None:
     from .evaluate import evaluate_classifier, evaluate_word_selector
 
-    _check(cfg, EVAL_KEYS, "eval classifier")
-    if cfg["out"]:
-        check_can_write(cfg["out"], bool(cfg["overwrite"]))
-    device = resolve_device(cfg["device"])
-    af = cfg["ablation_finetune"]
-    r = evaluate_classifier(cfg["model"], cfg["corpus"], train_corpus=cfg["train_corpus"], encoder=cfg["encoder"],
-                            split=str(cfg["split"]), ablation=bool(cfg["ablation"]),
-                            finetune_ablation="auto" if af == "auto" else bool(af),
-                            finetune_max_words=int(cfg["finetune_max_words"]),
-                            ablation_seeds=int(cfg["ablation_seeds"]), device=device,
-                            progress=bool(cfg["progress"]))
-    sp = _selector_path(cfg["word_selector"], cfg["work"])
+    o = build_params(EvalClassifierOptions, cfg, "eval classifier")
+    if o.out:
+        check_can_write(o.out, o.overwrite)
+    device = resolve_device(o.device)
+    r = evaluate_classifier(o.model, o.corpus, train_corpus=o.train_corpus, encoder=o.encoder, split=o.split,
+                            ablation=o.ablation, finetune_ablation=o.ablation_finetune,
+                            finetune_max_words=o.finetune_max_words, ablation_seeds=o.ablation_seeds, device=device,
+                            progress=o.progress)
+    sp = _selector_path(o.word_selector, o.work)
     if sp:
-        r["word_selector"] = evaluate_word_selector(sp, cfg["corpus"], device=device)
+        r["word_selector"] = evaluate_word_selector(sp, o.corpus, device=device)
     ours = r["ours"]["window"]
     print(f"evaluated {r['model']} on {r['corpus']} (split {r['split']}: {r['texts']} texts, "
           f"{ours['n_words']} labelled words; trained on {r['train_corpus']}); window {r['window']}")
@@ -200,16 +237,16 @@ def eval_classifier_command(cfg: dict) -> None:
         print(_ablation_table(r["ablation"], r["paper_window"]))
     if "word_selector" in r:
         ws = r["word_selector"]
-        o = ws["ours"]
+        sel = ws["ours"]
         extra = (f"; word-prior baseline F1 {ws['word_prior']['f1']:.3f} AP {ws['word_prior']['average_precision']:.3f}"
                  if "word_prior" in ws else "")
-        print(f"word selector {ws['model']} ({ws['texts']} texts, prevalence {o['prevalence']:.3f}): "
-              f"F1 {o['f1']:.3f} AP {o['average_precision']:.3f} at threshold {o['threshold']:.2f}{extra}")
+        print(f"word selector {ws['model']} ({ws['texts']} texts, prevalence {sel['prevalence']:.3f}): "
+              f"F1 {sel['f1']:.3f} AP {sel['average_precision']:.3f} at threshold {sel['threshold']:.2f}{extra}")
         if "unseen" in ws:
             print(selector_unseen_line(ws["unseen"]))
-    if cfg["out"]:
-        with artifact_writer(cfg["out"], "eval_classifier", inputs={"model": cfg["model"], "corpus": cfg["corpus"]},
-                             config=cfg, overwrite=bool(cfg["overwrite"])) as w:
+    if o.out:
+        with artifact_writer(o.out, "eval_classifier", inputs={"model": o.model, "corpus": o.corpus},
+                             config=cfg, overwrite=o.overwrite) as w:
             w.write_json("report.json", r)
             plot_confusion(ours, w.file("confusion.png"), "evaluation")
     print(f"macro-F1 {ours['macro_f1']:.3f} majority {b['majority']['macro_f1']:.3f} "
