@@ -36,9 +36,14 @@ def build_params(cls, values: Mapping | None, where: str):
     return _build(cls, values, where, "", None)
 
 
+def values_of(cls, options) -> dict:
+    """The values of `cls`'s fields in `options` (an instance of a class that extends `cls`)."""
+    return {f.name: getattr(options, f.name) for f in fields(cls) if f.init}
+
+
 def narrow(cls, options):
     """The `cls` of a command's options that extend it (a stage takes its own parameters, not the command's)."""
-    return cls(**{f.name: getattr(options, f.name) for f in fields(cls) if f.init})
+    return cls(**values_of(cls, options))
 
 
 def _build(cls, values, where: str, prefix: str, base):
@@ -77,6 +82,8 @@ def _convert(tp, value, where: str, key: str, default=MISSING):
         return value
     if origin in (typing.Union, types.UnionType):
         return _convert_union(args, value, where, key, default)
+    if value is None:
+        raise TgtError(f"{where}: {key} must be {_describe(tp)}, got null")
     if is_dataclass(tp):
         if isinstance(value, tp):
             return value
@@ -166,9 +173,9 @@ def _describe(tp) -> str:
              type(None): "null", dict: "a group"}
     if tp in names:
         return names[tp]
-    origin = typing.get_origin(tp)
+    origin, args = typing.get_origin(tp), typing.get_args(tp)
     if origin is tuple:
-        return "a list"
+        return "a list" if not args or args[-1] is Ellipsis else f"a list of {len(args)} values"
     if origin is dict:
         return "a group"
     return getattr(tp, "__name__", str(tp))

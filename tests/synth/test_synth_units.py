@@ -17,7 +17,7 @@ from tgt_dataset.synth.stage import assign_splits
 
 def test_config_rejects_unknown_and_bad_keys():
     assert make_config().talks == 3
-    with pytest.raises(TgtError, match="unknown key"):
+    with pytest.raises(TgtError, match="unknown option"):
         make_config(bogus=1)
     with pytest.raises(TgtError, match="motion.nope"):
         make_config(motion={"nope": 1})

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields, is_dataclass
+from dataclasses import asdict, dataclass, field
 
 from ..errors import TgtError
+from ..params import build_params
 
 
 @dataclass(frozen=True)
@@ -108,40 +109,8 @@ class SynthConfig:
         return d
 
 
-def _build(cls, values: dict, where: str):
-    if not isinstance(values, dict):
-        raise TgtError(f"synth config: {where or 'the config'} must be a mapping, got {type(values).__name__}")
-    known = {f.name: f for f in fields(cls)}
-    unknown = sorted(set(values) - set(known))
-    if unknown:
-        names = ", ".join((where + "." if where else "") + k for k in unknown)
-        raise TgtError(f"synth config: unknown key(s) {names}; "
-                       f"known: {', '.join(sorted(known))}")
-    kw = {}
-    defaults = cls()
-    for name, value in values.items():
-        default = getattr(defaults, name)
-        key = f"{where}.{name}" if where else name
-        if is_dataclass(default):
-            kw[name] = _build(type(default), value, key)
-        elif isinstance(default, tuple):
-            if not isinstance(value, (list, tuple)) or len(value) != len(default):
-                raise TgtError(f"synth config: {key} must be a list of {len(default)} values, got {value!r}")
-            kw[name] = tuple(type(d)(v) for d, v in zip(default, value))
-        elif isinstance(default, bool):
-            if not isinstance(value, bool):
-                raise TgtError(f"synth config: {key} must be true or false, got {value!r}")
-            kw[name] = value
-        else:
-            try:
-                kw[name] = type(default)(value)
-            except (TypeError, ValueError):
-                raise TgtError(f"synth config: {key} must be {type(default).__name__}, got {value!r}") from None
-    return cls(**kw)
-
-
 def make_config(**values) -> SynthConfig:
-    cfg = _build(SynthConfig, values, "")
+    cfg = build_params(SynthConfig, values, "synth config")
     if cfg.talks < 1:
         raise TgtError(f"synth config: talks must be at least 1, got {cfg.talks}")
     if cfg.clips_per_talk < 1:
