@@ -174,10 +174,6 @@ class CutJob:
     video: str
     segments: tuple
 
-    @property
-    def label(self) -> str:
-        return self.video
-
 
 @dataclass(frozen=True)
 class CutSettings:

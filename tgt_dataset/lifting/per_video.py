@@ -41,10 +41,6 @@ class LiftJob:
     segments: tuple[tuple[str, tuple[PoseSource, ...]], ...]
     truth_sources: tuple[tuple[PoseSource, ...], ...] = ()
 
-    @property
-    def label(self) -> str:
-        return self.video
-
 
 @dataclass(frozen=True)
 class LiftSettings:

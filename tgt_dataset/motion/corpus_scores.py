@@ -26,10 +26,6 @@ class ScoreJob:
     video: str
     segments: tuple[tuple[str, tuple], ...]  # (segment id, where the corpus stores its poses: PoseSources)
 
-    @property
-    def label(self) -> str:
-        return self.video
-
 
 @dataclass(frozen=True)
 class ScoreSettings:
