@@ -1,14 +1,9 @@
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "library_build"))
+from tgt_dataset.testing import CONCEPT_WORDS, LIBRARY_CORPUS, hash_embed, tiny_corpus
 
-import library_factory  # noqa: E402
-
-CONCEPTS = {w for ws in library_factory.CONCEPT_WORDS.values() for w in ws}
+CONCEPTS = {w for ws in CONCEPT_WORDS.values() for w in ws}
 LABELS = ("Beat", "Imagistic", "No-Gesture")
 
 
@@ -42,10 +37,10 @@ def gen_libs(tmp_path_factory):
     from library_build.stage import build_libraries
 
     root = tmp_path_factory.mktemp("gen")
-    corpus = library_factory.write_test_corpus(root / "corpus", library_factory.make_corpus_data(seed=3))
-    build_libraries(corpus, root / "libraries", embed=library_factory.hash_embed,
-                    imagistic=ImagisticParams(k_min=2, k_max=8), progress=False)
-    return load_libraries(root / "libraries", embed=library_factory.hash_embed)
+    corpus = tiny_corpus(root / "corpus", **LIBRARY_CORPUS, seed=3)
+    build_libraries(corpus, root / "libraries", embed=hash_embed, imagistic=ImagisticParams(k_min=2, k_max=8),
+                    progress=False)
+    return load_libraries(root / "libraries", embed=hash_embed)
 
 
 @pytest.fixture(scope="session")

@@ -1,22 +1,11 @@
-import sys
-from pathlib import Path
-
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-import library_factory  # noqa: E402
-
-
-@pytest.fixture(scope="session")
-def factory():
-    return library_factory
+from tgt_dataset.testing import LIBRARY_CORPUS, hash_embed, tiny_corpus
 
 
 @pytest.fixture(scope="session")
 def corpus_dir(tmp_path_factory):
-    return library_factory.write_test_corpus(tmp_path_factory.mktemp("lib") / "corpus",
-                                             library_factory.make_corpus_data(seed=0))
+    return tiny_corpus(tmp_path_factory.mktemp("lib") / "corpus", **LIBRARY_CORPUS)
 
 
 @pytest.fixture(scope="session")
@@ -26,8 +15,8 @@ def built(tmp_path_factory, corpus_dir):
     from library_build.stage import build_libraries
 
     out = tmp_path_factory.mktemp("lib") / "libraries"
-    stats = build_libraries(corpus_dir, out, embed=library_factory.hash_embed,
-                            imagistic=ImagisticParams(k_min=2, k_max=12), progress=False)
+    stats = build_libraries(corpus_dir, out, embed=hash_embed, imagistic=ImagisticParams(k_min=2, k_max=12),
+                            progress=False)
     return out, stats
 
 
@@ -35,4 +24,4 @@ def built(tmp_path_factory, corpus_dir):
 def libs(built):
     from library_build.library import load_libraries
 
-    return load_libraries(built[0], embed=library_factory.hash_embed)
+    return load_libraries(built[0], embed=hash_embed)

@@ -6,18 +6,19 @@ from library_build.beat import BeatLibrary, beat_keyframes, build_beat_library, 
 from library_build.clips import GestureClip
 from library_build.store import MotionStore, pack_motions
 from tgt_dataset.errors import TgtError
+from tgt_dataset.testing.poses import REST, REST_ANGLES, pose_arms
 
 
-def stroke_motion(factory, n, turns):
+def stroke_motion(n, turns):
     """Right wrist swinging up and down, mid-swing at both ends, turning at frames (i + 0.5) / turns * (n - 1)."""
-    ang = np.repeat(factory.REST_ANGLES[None], n, axis=0).copy()
+    ang = np.repeat(REST_ANGLES[None], n, axis=0).copy()
     u = np.arange(n) / (n - 1)
     ang[:, 1, 0] = 120 - 30 * np.sin(np.pi * turns * u)
-    return factory.pose_arms(ang)
+    return pose_arms(ang)
 
 
-def test_keyframes_sit_where_the_hand_turns(factory):
-    m = stroke_motion(factory, 121, turns=3)
+def test_keyframes_sit_where_the_hand_turns():
+    m = stroke_motion(121, turns=3)
     kf = beat_keyframes(m, 25.0)
     assert kf.tolist() == [21, 61, 101]  # turns at 20, 60, 100 (the smoothing shifts them by a frame)
     assert beat_keyframes(m[:2], 25.0).size == 0
@@ -35,16 +36,16 @@ def test_match_keyframes_keeps_order_and_nearest_relative_times():
     assert src.tolist() == [1, 2]
 
 
-def make_library(factory, spec):
+def make_library(spec):
     """spec: list of (n_frames, turns) -> a BeatLibrary built through build_beat_library."""
-    clips = [GestureClip(id=f"b{i}", segment="s", type="Beat", start=0, end=n / 25, motion=stroke_motion(factory, n, t),
+    clips = [GestureClip(id=f"b{i}", segment="s", type="Beat", start=0, end=n / 25, motion=stroke_motion(n, t),
                          fps=25.0) for i, (n, t) in enumerate(spec)]
     built = build_beat_library(clips)
     return BeatLibrary(built.entries, MotionStore(built.arrays["positions"], built.arrays["offsets"]), 25.0), built
 
 
-def test_query_same_count_closest_length_and_exact_landing(factory):
-    lib, built = make_library(factory, [(60, 2), (100, 2), (80, 3), (150, 3), (60, 1)])
+def test_query_same_count_closest_length_and_exact_landing():
+    lib, built = make_library([(60, 2), (100, 2), (80, 3), (150, 3), (60, 1)])
     counts = dict(zip(built.entries["id"], built.entries["n_keyframes"]))
     assert list(built.entries["n_keyframes"]) == sorted(built.entries["n_keyframes"])  # the table is the index
     audio = [10, 31, 52]
@@ -57,8 +58,8 @@ def test_query_same_count_closest_length_and_exact_landing(factory):
     assert np.array_equal(r.motion[0], lib.motion(r.entry)[0])
 
 
-def test_query_falls_back_to_the_nearest_count(factory):
-    lib, built = make_library(factory, [(60, 1), (90, 3)])
+def test_query_falls_back_to_the_nearest_count():
+    lib, built = make_library([(60, 1), (90, 3)])
     r = lib.query([8, 20, 33, 45, 60, 70], n_frames=80)  # six audio keyframes, none in the library
     assert r.detail["n_keyframes"] == 3 and not r.detail["exact_count"]
     assert len(r.keyframes) == 3 and set(r.keyframes) <= {8, 20, 33, 45, 60, 70}
@@ -68,19 +69,19 @@ def test_query_falls_back_to_the_nearest_count(factory):
     assert r0.n_frames == 50 and r0.keyframes.size == 0
 
 
-def test_query_rejects_bad_keyframes(factory):
-    lib, _ = make_library(factory, [(60, 2)])
+def test_query_rejects_bad_keyframes():
+    lib, _ = make_library([(60, 2)])
     with pytest.raises(TgtError, match="increase"):
         lib.query([20, 10], n_frames=40)
     with pytest.raises(TgtError, match="increase"):
         lib.query([10, 40], n_frames=40)
 
 
-def test_keyframe_range_rejects(factory):
-    clips = [GestureClip(id="many", segment="s", type="Beat", start=0, end=4, motion=stroke_motion(factory, 200, 12),
+def test_keyframe_range_rejects():
+    clips = [GestureClip(id="many", segment="s", type="Beat", start=0, end=4, motion=stroke_motion(200, 12),
                          fps=25.0),
              GestureClip(id="still", segment="s", type="Beat", start=0, end=1,
-                         motion=np.repeat(factory.REST[None], 30, 0).astype(np.float32), fps=25.0)]
+                         motion=np.repeat(REST[None], 30, 0).astype(np.float32), fps=25.0)]
     from library_build.beat import BeatParams
     built = build_beat_library(clips, BeatParams(min_keyframes=1, max_keyframes=8))
     assert len(built.entries) == 0
@@ -88,8 +89,8 @@ def test_keyframe_range_rejects(factory):
     assert built.stats["rejects"] == {"gesture:keyframes_out_of_range": 2}
 
 
-def test_unsorted_table_is_indexed_on_load(factory):
-    _, built = make_library(factory, [(60, 2), (90, 3), (70, 1)])
+def test_unsorted_table_is_indexed_on_load():
+    _, built = make_library([(60, 2), (90, 3), (70, 1)])
     order = [2, 0, 1]
     entries = built.entries.iloc[order].reset_index(drop=True)
     store = MotionStore(**pack_motions([MotionStore(built.arrays["positions"], built.arrays["offsets"])[i]

@@ -3,6 +3,8 @@ import pytest
 
 from library_build.imagistic import ImagisticParams, build_imagistic_library, embed_words
 from tgt_dataset.errors import TgtError
+from tgt_dataset.testing import CONCEPT_WORDS, hash_embed
+from tgt_dataset.testing.poses import concept_keys, imagistic_motion, pose_arms
 
 
 def test_clusters_follow_the_concepts(built):
@@ -14,11 +16,11 @@ def test_clusters_follow_the_concepts(built):
     assert s["word_entries"] == s["entries"]  # one representative word per gesture, each found in its sentence
 
 
-def test_a_concept_word_retrieves_a_gesture_of_that_concept(libs, factory):
+def test_a_concept_word_retrieves_a_gesture_of_that_concept(libs):
     lib = libs.imagistic
     known = {w.lower() for w in lib.words["word"]}
     hits = total = 0
-    for concept, words in factory.CONCEPT_WORDS.items():
+    for concept, words in CONCEPT_WORDS.items():
         for w in words:
             if w in known:
                 for seed in range(3):
@@ -58,25 +60,25 @@ def test_embedding_dimension_mismatch_is_reported(libs):
         libs.imagistic.query_embedding(np.ones(5, np.float32))
 
 
-def test_words_missing_from_the_transcript_are_reported(factory):
+def test_words_missing_from_the_transcript_are_reported():
     from library_build.clips import GestureClip
-    m = factory.pose_arms(factory.imagistic_motion(np.random.default_rng(0), factory.concept_keys(
+    m = pose_arms(imagistic_motion(np.random.default_rng(0), concept_keys(
         np.random.default_rng(1), 1)[0], 30))
     clips = [GestureClip(id=f"i{i}", segment="s", type="Imagistic", start=0, end=1.2, motion=m, fps=25.0,
                          words=("ball", "cat"), sentence=("the", "ball"), word_positions=(1, -1)) for i in range(3)]
-    built = build_imagistic_library(clips, factory.hash_embed, ImagisticParams(k=1), progress=False)
+    built = build_imagistic_library(clips, hash_embed, ImagisticParams(k=1), progress=False)
     assert len(built.tables["words"]) == 3
     assert (built.rejects["reason"] == "word_not_in_transcript").sum() == 3
     assert set(built.rejects["kind"]) == {"word"}
 
 
-def test_one_encoder_call_per_sentence(factory):
+def test_one_encoder_call_per_sentence():
     from library_build.clips import GestureClip
     calls = []
 
     def embed(words):
         calls.append(tuple(words))
-        return factory.hash_embed(words)
+        return hash_embed(words)
 
     m = np.zeros((20, 13, 3), np.float32)
     clips = [GestureClip(id=f"i{i}", segment="s", type="Imagistic", start=0, end=1, motion=m, fps=25.0,
@@ -104,7 +106,7 @@ def test_word_sampling_stays_with_the_matched_words(libs):
         lib.query_embedding(q, rng, sample="nearest")
 
 
-def test_paper_sampling_is_as_good_as_its_clusters(libs, factory):
+def test_paper_sampling_is_as_good_as_its_clusters(libs):
     """With pure clusters (the test corpus), sampling anywhere in the cluster keeps the concept too."""
     lib = libs.imagistic
     hits = total = 0

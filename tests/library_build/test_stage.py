@@ -11,6 +11,7 @@ from library_build.library import load_libraries, read_manifest
 from library_build.stage import build_libraries, summary_line
 from tgt_dataset.artifacts import read_stage, read_table
 from tgt_dataset.errors import ArtifactExistsError, TgtError
+from tgt_dataset.testing import LIBRARY_CORPUS, hash_embed, tiny_corpus
 from tgt_dataset.validate import validate_artifact
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -48,10 +49,10 @@ def test_summary_line_form(built):
     assert summary_line({"beat": stats["beat"]}) == f"beat {stats['beat']['entries']}"
 
 
-def test_refuses_to_overwrite_and_builds_one_library(built, corpus_dir, tmp_path, factory):
+def test_refuses_to_overwrite_and_builds_one_library(built, corpus_dir, tmp_path):
     out, _ = built
     with pytest.raises(ArtifactExistsError):
-        build_libraries(corpus_dir, out, embed=factory.hash_embed, progress=False)
+        build_libraries(corpus_dir, out, embed=hash_embed, progress=False)
     one = build_libraries(corpus_dir, tmp_path / "beat_only", ["beat"], progress=False)
     assert set(one) == {"beat"}
     libs = load_libraries(tmp_path / "beat_only")
@@ -62,10 +63,10 @@ def test_refuses_to_overwrite_and_builds_one_library(built, corpus_dir, tmp_path
         build_libraries(corpus_dir, tmp_path / "x", ["beats"], progress=False)
 
 
-def test_rejects_name_what_was_left_out(tmp_path, factory):
-    data = factory.make_corpus_data(seed=1, segments=4, missing_every=3)  # a third of the frames lose a wrist
-    corpus = factory.write_test_corpus(tmp_path / "c", data)
-    stats = build_libraries(corpus, tmp_path / "libs", embed=factory.hash_embed, progress=False)
+def test_rejects_name_what_was_left_out(tmp_path):
+    corpus = tiny_corpus(tmp_path / "c", **{**LIBRARY_CORPUS, "videos": 1, "seed": 1,
+                                            "missing_every": 3})  # a third of the frames lose a wrist
+    stats = build_libraries(corpus, tmp_path / "libs", embed=hash_embed, progress=False)
     for name in ("beat", "no_gesture", "imagistic"):
         rej = read_table(tmp_path / "libs" / name / "rejects.parquet")
         assert stats[name]["entries"] == 0
@@ -74,9 +75,9 @@ def test_rejects_name_what_was_left_out(tmp_path, factory):
     assert "missing_joints" in report
 
 
-def test_short_and_long_gestures_are_rejected(tmp_path, factory):
+def test_short_and_long_gestures_are_rejected(tmp_path):
     from library_build.clips import Limits
-    corpus = factory.write_test_corpus(tmp_path / "c", factory.make_corpus_data(seed=3, segments=4))
+    corpus = tiny_corpus(tmp_path / "c", **{**LIBRARY_CORPUS, "videos": 1, "seed": 3})
     stats = build_libraries(corpus, tmp_path / "libs", ["no_gesture"], progress=False,
                             limits={"no_gesture": Limits(min_frames=35, max_frames=50)})
     rej = read_table(tmp_path / "libs" / "no_gesture" / "rejects.parquet")
@@ -113,7 +114,7 @@ def test_handler_checks_its_options(corpus_dir, tmp_path):
     assert cfg["imagistic"]["k"] is None and cfg["library"] == "all"
     with pytest.raises(TgtError, match="bogus"):
         build_libraries_command(dict(cfg, bogus=1))
-    with pytest.raises(TgtError, match="imagistic option"):
+    with pytest.raises(TgtError, match=r"unknown option\(s\) imagistic\.kk; accepted: .*imagistic\.k_max"):
         build_libraries_command(dict(cfg, imagistic=dict(cfg["imagistic"], kk=3)))
     with pytest.raises(TgtError, match="limits"):
         build_libraries_command(dict(cfg, limits={"beats": {}}))

@@ -3,7 +3,7 @@ import numpy as np
 from tgt_dataset.lifting.augment import NO_AUGMENT, Augment, augment_poses, mirror, rotation_matrices, scale_bones
 from tgt_dataset.skeletons import CANONICAL
 
-from .conftest import gesture_motion
+from tgt_dataset.testing import gesture_motion
 
 J = CANONICAL.index
 

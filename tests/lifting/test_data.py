@@ -9,7 +9,7 @@ from tgt_dataset.lifting.data import (IN_IDX, LOWER_IDX, NO_NOISE, MotionClip, N
                                       prepare_clip, read_motion_corpus, split_clips, upper_body_mode)
 from tgt_dataset.skeletons import CANONICAL
 
-from .conftest import gesture_motion
+from tgt_dataset.testing import gesture_motion
 
 J = CANONICAL.index
 

@@ -7,7 +7,7 @@ from tgt_dataset.lifting.export import kinect_csv
 from tgt_dataset.lifting.lift import LiftParams, canonical_2d, lift_clip, weak_perspective_error
 from tgt_dataset.skeletons import CANONICAL, flip_kinect_axes, get_skeleton, to_canonical
 
-from .conftest import body25_view, gesture_motion
+from tgt_dataset.testing import body25_view, gesture_motion
 
 J = CANONICAL.index
 

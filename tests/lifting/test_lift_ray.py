@@ -22,10 +22,8 @@ from tgt_dataset.ingest.common import IngestParams
 from tgt_dataset.ingest.stage import ingest
 from tgt_dataset.lifting.lift import LiftParams
 from tgt_dataset.lifting.stage import run_lift
-from tgt_dataset.lifting.train import TrainParams
 
 from tests.processes import kill_tree
-from .conftest import TINY
 
 ray = pytest.importorskip("ray")
 REPO = Path(__file__).resolve().parents[2]
@@ -83,16 +81,14 @@ def data(tmp_path_factory):
     """A synthetic corpus ingested here as real data (source=synth: OpenPose JSON, words, gestures; two
     segments a video), and a tiny frame lifter trained on its 3D."""
     from tgt_dataset.artifacts import artifact_writer
-    from tgt_dataset.lifting.data import read_motion_corpus, split_clips
-    from tgt_dataset.lifting.train import train_lifter
+    from tgt_dataset.testing import tiny_lifter
     from tgt_dataset.synth.stage import make_synth_corpus
 
     root = tmp_path_factory.mktemp("liftray")
     make_synth_corpus(root / "synth", talks=4, seed=3, clips_per_talk=2, progress=False)
     params = IngestParams("synth")
     ingest("synth", root / "synth", root / "corpus", params, workers=1)
-    train, val = split_clips(read_motion_corpus(root / "synth" / "corpus"), 0.3, 0)
-    lifter, _ = train_lifter(train, val, TrainParams(**{**TINY, "max_epochs": 1}), progress=False)
+    lifter, _ = tiny_lifter(root / "synth" / "corpus", max_epochs=1)
     with artifact_writer(root / "lifter", "train_lifter") as w:
         lifter.save(w.path)
     ref = root / "lift_local1"

@@ -17,7 +17,7 @@ from tgt_dataset.lifting.temporal import (NO_TEMPORAL_NOISE, TemporalNet, Tempor
                                           train_temporal)
 from tgt_dataset.lifting.train import TrainParams
 
-from .conftest import gesture_motion
+from tgt_dataset.testing import gesture_motion
 
 
 # -- measures -----------------------------------------------------------------------------------------------

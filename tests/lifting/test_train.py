@@ -3,9 +3,8 @@ import pytest
 from tgt_dataset.errors import TgtError
 from tgt_dataset.lifting.data import read_motion_corpus, split_clips
 from tgt_dataset.lifting.evaluate import evaluate_lifter, format_table
-from tgt_dataset.lifting.train import TrainParams, plot_history, train_lifter
-
-from .conftest import TINY
+from tgt_dataset.lifting.train import TrainParams, plot_history
+from tgt_dataset.testing import tiny_lifter as train_tiny_lifter
 
 
 def test_tiny_lifter_learns(tiny_lifter, motion_corpus):
@@ -23,17 +22,13 @@ def test_tiny_lifter_learns(tiny_lifter, motion_corpus):
 
 
 def test_training_is_seeded(motion_corpus):
-    train, val = split_clips(read_motion_corpus(motion_corpus), 0.3, 0)
-    p = TrainParams(**{**TINY, "max_epochs": 1, "steps_per_epoch": 20})
-    _, a = train_lifter(train, val, p, progress=False)
-    _, b = train_lifter(train, val, p, progress=False)
+    _, a = train_tiny_lifter(motion_corpus, max_epochs=1, steps_per_epoch=20)
+    _, b = train_tiny_lifter(motion_corpus, max_epochs=1, steps_per_epoch=20)
     assert a["train_loss"] == b["train_loss"] and a["val_mpjpe_mm"] == b["val_mpjpe_mm"]
 
 
 def test_early_stopping_when_nothing_improves(motion_corpus):
-    train, val = split_clips(read_motion_corpus(motion_corpus), 0.3, 0)
-    p = TrainParams(**{**TINY, "lr": 0.0, "max_epochs": 10, "patience": 2, "steps_per_epoch": 10})
-    _, h = train_lifter(train, val, p, progress=False)
+    _, h = train_tiny_lifter(motion_corpus, lr=0.0, max_epochs=10, patience=2, steps_per_epoch=10)
     assert h["stopped_early"] and len(h["epoch"]) == 3 and h["best_epoch"] == 1
 
 

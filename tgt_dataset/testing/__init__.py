@@ -8,10 +8,10 @@ imports them; tests and benchmarks do.
 - models: hash_embed (a context-free word embedder), tiny_lifter (a small lifter trained in seconds).
 """
 
-from .dummies import (CONCEPT_WORDS, tiny_corpus, tiny_corpus_data, tiny_words, with_streams,
+from .dummies import (CONCEPT_WORDS, LIBRARY_CORPUS, tiny_corpus, tiny_corpus_data, tiny_words, with_streams,
                       write_corpus_artifact)
 from .models import TINY_LIFTER, hash_embed, tiny_lifter
 from .poses import body25_view, gesture_motion, pose_arms
 
-__all__ = ["CONCEPT_WORDS", "tiny_corpus", "tiny_corpus_data", "tiny_words", "with_streams", "write_corpus_artifact",
+__all__ = ["CONCEPT_WORDS", "LIBRARY_CORPUS", "tiny_corpus", "tiny_corpus_data", "tiny_words", "with_streams", "write_corpus_artifact",
            "TINY_LIFTER", "hash_embed", "tiny_lifter", "body25_view", "gesture_motion", "pose_arms"]

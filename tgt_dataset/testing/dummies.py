@@ -40,6 +40,10 @@ GAP_WORD = "like"  # said between two gestures with gap_words=True: a word in no
 ORDERS = ("cycle", "shuffle", "random")
 STREAMS = ("3d", "2d")
 MOTIONS = ("typed", "smooth")
+# what the gesture libraries are built from: 12 segments of 9 gestures of 25 to 59 frames, 3 of each type in
+# each segment in a random order, all in the train split
+LIBRARY_CORPUS = dict(videos=3, segments_per_video=4, gestures_per_segment=9, order="shuffle", gesture_s=(1.0, 2.4),
+                      splits=("train",))
 
 
 def concept_words(n: int) -> dict[str, tuple[str, ...]]:
@@ -67,15 +71,14 @@ def gesture_types(rng, n: int, order: str) -> list[str]:
     raise ValueError(f"order must be one of {ORDERS}, got {order!r}")
 
 
-def phrase(rng, gesture_type: str, concepts: dict, remark_words: int = 1) -> tuple[tuple[str, ...], str, tuple]:
-    """-> (the words said over a gesture of this type, its concept, its representative words: an Imagistic
-    gesture's `remark_words` words of its concept, after an article)."""
+def phrase(rng, gesture_type: str, concept_words: tuple[str, ...] = (), remark_words: int = 1):
+    """-> (the words said over a gesture of this type, its representative words): an Imagistic gesture's are
+    `remark_words` of its concept's words, said after an article."""
     if gesture_type == "Imagistic":
-        concept = str(rng.choice(list(concepts)))
-        words = tuple(str(w) for w in rng.choice(concepts[concept], remark_words, replace=False))
-        return (str(rng.choice(ARTICLES)),) + words, concept, words
+        words = tuple(str(w) for w in rng.choice(concept_words, remark_words, replace=False))
+        return (str(rng.choice(ARTICLES)),) + words, words
     pool = BEAT_PHRASES if gesture_type == "Beat" else NO_GESTURE_PHRASES
-    return pool[int(rng.integers(len(pool)))], "", ()
+    return pool[int(rng.integers(len(pool)))], ()
 
 
 def _frames(rng, gesture_s, fps: float) -> int:
@@ -103,8 +106,9 @@ def tiny_corpus_data(*, videos: int = 3, segments_per_video: int = 1, gestures_p
     if not set(streams) <= set(STREAMS):
         raise ValueError(f"streams must be among {STREAMS}, got {streams!r}")
     words_of = concept_words(concepts)
-    keys = dict(zip(words_of, concept_keys(np.random.default_rng(seed), concepts)))
-    data = CorpusData()
+    names = list(words_of)
+    keys = dict(zip(names, concept_keys(np.random.default_rng(seed), concepts)))
+    data, n_imagistic = CorpusData(), 0
     for v in range(videos):
         t0 = 0.0
         for s in range(segments_per_video):
@@ -115,7 +119,9 @@ def tiny_corpus_data(*, videos: int = 3, segments_per_video: int = 1, gestures_p
             words, parts, cursor = [], [], 0
             for g, typ in enumerate(gesture_types(rng, gestures_per_segment, order)):
                 n = _frames(rng, gesture_s, fps)
-                said, concept, rep = phrase(rng, typ, words_of, remark_words)
+                concept = names[n_imagistic % len(names)] if typ == "Imagistic" else ""  # each concept in turn
+                n_imagistic += typ == "Imagistic"
+                said, rep = phrase(rng, typ, words_of.get(concept, ()), remark_words)
                 timed = tiny_words(said + ((GAP_WORD,) if gap_words else ()), t0 + cursor / fps,
                                    t0 + (cursor + n) / fps)
                 words += timed
