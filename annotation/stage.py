@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import csv
 import logging
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from tgt_dataset.artifacts import artifact_writer, check_can_write
@@ -35,8 +35,8 @@ class ExportOptions(ExportParams, Common):
 
     corpus: str
     out: str
+    audio_dir: str | None = field()  # no default here: the YAML's is in the workspace
     video_dir: str | None = None
-    audio_dir: str | None = None
 
 
 def export_command(cfg: dict) -> None:

@@ -5,15 +5,17 @@ from __future__ import annotations
 
 import json
 import logging
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
+from library_build.generate_stage import MotionOptions
 from library_build.heldout import SEGMENTS_FILE, check_held_out, segment_record
 from tgt_dataset.artifacts import artifact_writer, read_stage
 from tgt_dataset.corpus import read_corpus
 from tgt_dataset.errors import TgtError
+from tgt_dataset.params import Common, build_params, narrow
 from tgt_dataset.provenance import sha256_input
 
 from . import metrics as M
@@ -35,20 +37,27 @@ def corpus_motions(corpus_dir, stream: str = "3d", split: str | None = None, wit
     return (out, ids) if with_ids else out
 
 
+@dataclass(frozen=True, kw_only=True)
+class FGDOptions(FGDConfig, Common):
+    """configs/train_fgd_ae.yaml: the autoencoder's FGDConfig (seed: common) and what it learns from."""
+
+    corpus: str
+    out: str
+    stream: str = "3d"
+
+
 def train_fgd_ae_command(cfg: dict) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    split = "train" if _has_split(cfg["corpus"], "train") else None
-    motions, ids = corpus_motions(cfg["corpus"], cfg["stream"], split=split, with_ids=True)
-    fcfg = FGDConfig(window=int(cfg["window"]), stride=int(cfg["stride"]), latent=int(cfg["latent"]),
-                     channels=int(cfg["channels"]), epochs=int(cfg["epochs"]), batch=int(cfg["batch"]),
-                     lr=float(cfg["lr"]), seed=int(cfg["seed"]))
-    model, losses = train_autoencoder(motions, fcfg)
-    with artifact_writer(cfg["out"], "train_fgd_ae", inputs={"corpus": cfg["corpus"]}, config=cfg,
-                         overwrite=cfg["overwrite"]) as w:
+    o = build_params(FGDOptions, cfg, "train fgd-ae")
+    split = "train" if _has_split(o.corpus, "train") else None
+    motions, ids = corpus_motions(o.corpus, o.stream, split=split, with_ids=True)
+    model, losses = train_autoencoder(motions, narrow(FGDConfig, o))
+    with artifact_writer(o.out, "train_fgd_ae", inputs={"corpus": o.corpus}, config=cfg,
+                         overwrite=o.overwrite) as w:
         model.save(w.path)
         fig, ax = plt.subplots(figsize=(5, 3))
         ax.plot(range(1, len(losses) + 1), losses)
@@ -57,9 +66,9 @@ def train_fgd_ae_command(cfg: dict) -> None:
         fig.savefig(w.file("loss.png"), dpi=100)
         plt.close(fig)
         w.write_json("losses.json", losses)
-        w.write_json(SEGMENTS_FILE, segment_record(read_corpus(cfg["corpus"]), ids, split or "all"))
+        w.write_json(SEGMENTS_FILE, segment_record(read_corpus(o.corpus), ids, split or "all"))
         w.counts.update(motions=len(motions), epochs=len(losses))
-    print(f"trained the FGD autoencoder on {len(motions)} motions: final loss {losses[-1]:.4f} -> {cfg['out']}")
+    print(f"trained the FGD autoencoder on {len(motions)} motions: final loss {losses[-1]:.4f} -> {o.out}")
 
 
 def _has_split(corpus_dir, split: str) -> bool:
@@ -134,6 +143,22 @@ GENERATED = ("ours", "ours_paper", "random", "robot")
 SYSTEMS = ("ground_truth", "noise_floor") + GENERATED
 
 
+@dataclass(frozen=True, kw_only=True)
+class EvalMotionOptions(MotionOptions):
+    """configs/eval_motion.yaml: the systems compared, and the generator's inputs and settings for `ours`."""
+
+    corpus: str
+    audio_dir: str
+    fgd_ae: str | None
+    out: str
+    split: str | None = "all"
+    max_segments: int | None = 0
+    systems: tuple[str, ...] = ("ground_truth", "noise_floor", "ours", "ours_paper", "random", "robot")
+    seeds: tuple[int, ...] | None = None
+    noise_floor_corpus: str | None = None
+    conditions: tuple[str, ...] = ("text", "speech")
+
+
 def eval_segments(corpus, split: str, max_segments: int) -> list:
     """The evaluated segments: those of `split` ("all": every one) with a 3D stream, the first max_segments."""
     segs = [s for s in corpus.segments() if (split == "all" or s.split == split) and corpus.has_poses(s.id)
@@ -143,14 +168,15 @@ def eval_segments(corpus, split: str, max_segments: int) -> list:
     return segs[: int(max_segments)] if max_segments and int(max_segments) > 0 else segs
 
 
-def noise_floor_motions(cfg: dict, n: int, seed: int, evaluated_keys: set[str]) -> tuple[list[np.ndarray], str]:
+def noise_floor_motions(o: EvalMotionOptions, n: int, seed: int, evaluated_keys: set[str]
+                        ) -> tuple[list[np.ndarray], str]:
     """Training truth for the noise-floor row: n clips (seeded) of `noise_floor_corpus` (default: the corpus the
     FGD autoencoder was trained on, its training segments), none of them an evaluated segment."""
     from library_build.heldout import corpus_keys
 
-    path, ids = cfg.get("noise_floor_corpus"), None
-    if not path and cfg.get("fgd_ae") and (Path(cfg["fgd_ae"]) / SEGMENTS_FILE).is_file():
-        rec = json.loads((Path(cfg["fgd_ae"]) / SEGMENTS_FILE).read_text())
+    path, ids = o.noise_floor_corpus, None
+    if not path and o.fgd_ae and (Path(o.fgd_ae) / SEGMENTS_FILE).is_file():
+        rec = json.loads((Path(o.fgd_ae) / SEGMENTS_FILE).read_text())
         path, ids = rec["corpus"], rec["segments"]
     if not path or not Path(path).exists():
         return [], ""
@@ -173,49 +199,50 @@ def eval_motion_command(cfg: dict) -> None:
     from library_build.heldout import check_held_out, corpus_keys
     from tgt_dataset.speech.keyframes import audio_keyframes
 
-    fps = float(cfg["fps"])
-    corpus = read_corpus(cfg["corpus"])
-    split = str(cfg.get("split") or "test")
-    segs = eval_segments(corpus, split, int(cfg.get("max_segments") or 0))
-    unknown = set(cfg["systems"]) - set(SYSTEMS)
+    o = build_params(EvalMotionOptions, cfg, "eval motion")
+    fps = o.fps
+    corpus = read_corpus(o.corpus)
+    split = o.split or "test"
+    segs = eval_segments(corpus, split, o.max_segments or 0)
+    unknown = set(o.systems) - set(SYSTEMS)
     if unknown:
         raise TgtError(f"eval motion: unknown system(s) {', '.join(sorted(unknown))}; expected {', '.join(SYSTEMS)}")
-    systems = [s for s in cfg["systems"] if s in GENERATED]
+    systems = [s for s in o.systems if s in GENERATED]
     # nothing evaluated may have been seen by a model or a library (their provenance says what they saw)
     held_out = check_held_out(corpus, [s.id for s in segs], {
-        "libraries": ("libraries", cfg["libraries"]),
-        "classifier": ("classifier", cfg["classifier"] if set(systems) & {"ours", "ours_paper"} else None),
-        "word_selector": ("word_selector", cfg["word_selector"] if set(systems) & {"ours", "ours_paper"} else None),
-        "fgd_autoencoder": ("fgd_ae", cfg.get("fgd_ae"))})
-    if "robot" in systems and not cfg.get("robot_library") and default_robot_library() is None:
+        "libraries": ("libraries", o.libraries),
+        "classifier": ("classifier", o.classifier if set(systems) & {"ours", "ours_paper"} else None),
+        "word_selector": ("word_selector", o.word_selector if set(systems) & {"ours", "ours_paper"} else None),
+        "fgd_autoencoder": ("fgd_ae", o.fgd_ae)})
+    if "robot" in systems and not o.robot_library and default_robot_library() is None:
         log.warning("no robot gesture library (../shared/realdata/robot_library absent, robot_library unset): "
                     "the robot baseline is left out")
         systems.remove("robot")
-    base = config_from(cfg)
+    base = config_from(o)
     configs = {"ours": base, "random": base, "robot": base,
                "ours_paper": GeneratorConfig.preset_config("paper", fps=fps)}
     methods = tuple({"ours_paper": "ours"}.get(s, s) for s in systems)
-    gen = load_generator(cfg["libraries"], cfg["classifier"], cfg["word_selector"],
-                         robot_library=cfg.get("robot_library"), encoder=cfg.get("encoder"), device="cpu",
+    gen = load_generator(o.libraries, o.classifier, o.word_selector,
+                         robot_library=o.robot_library, encoder=o.encoder, device="cpu",
                          config=base, methods=methods)
-    fgd = FGDModel.load(cfg["fgd_ae"]) if cfg.get("fgd_ae") and Path(cfg["fgd_ae"]).exists() else None
+    fgd = FGDModel.load(o.fgd_ae) if o.fgd_ae and Path(o.fgd_ae).exists() else None
     gt = [corpus.pose(s.id, "3d").positions for s in segs]
-    seeds = [int(x) for x in (cfg.get("seeds") or [cfg["seed"]])]
+    seeds = list(o.seeds or [o.seed])
     floor, floor_from = ([], "")
-    if "noise_floor" in cfg["systems"]:
-        floor, floor_from = noise_floor_motions(cfg, len(segs), int(cfg["seed"]),
+    if "noise_floor" in o.systems:
+        floor, floor_from = noise_floor_motions(o, len(segs), o.seed,
                                                 set(corpus_keys(corpus, [s.id for s in segs])))
         if not floor:
             log.warning("no training truth found for the noise-floor row (set noise_floor_corpus=<corpus>)")
     results, spread, samples = {}, {}, {}
     from tqdm import tqdm
 
-    for condition in cfg["conditions"]:
+    for condition in o.conditions:
         per_seed = {s: {seed: [] for seed in seeds} for s in systems}
         onsets, gt_onsets, used_gt = [], [], []
         for seg, g in tqdm(list(zip(segs, gt)), desc=f"eval {condition}", unit="clip"):
             if condition == "speech":
-                sp = segment_speech(cfg["audio_dir"], seg)
+                sp = segment_speech(o.audio_dir, seg)
                 if sp is None:
                     continue
                 audio, sr, words = sp
@@ -234,7 +261,7 @@ def eval_motion_command(cfg: dict) -> None:
             if condition == "speech":
                 gt_onsets.append(kf / fps)
         if not used_gt:
-            log.warning("condition %s: no clip had speech (audio_dir=%s); skipped", condition, cfg["audio_dir"])
+            log.warning("condition %s: no clip had speech (audio_dir=%s); skipped", condition, o.audio_dir)
             continue
         aligned = condition == "speech"
         body = np.nanmedian(np.concatenate(used_gt), axis=0)
@@ -255,13 +282,13 @@ def eval_motion_command(cfg: dict) -> None:
                               **{s: per_seed[s][seeds[0]] for s in systems}}
     fgd_prov = None
     if fgd is not None:
-        st = read_stage(cfg["fgd_ae"])
-        fgd_prov = {"path": str(cfg["fgd_ae"]), "sha256": sha256_input(cfg["fgd_ae"]), "git_commit": st["git_commit"],
+        st = read_stage(o.fgd_ae)
+        fgd_prov = {"path": str(o.fgd_ae), "sha256": sha256_input(o.fgd_ae), "git_commit": st["git_commit"],
                     "trained_on": st["inputs"].get("corpus", {}), "config": asdict(fgd.cfg),
                     "constant_coordinates_left_out": [coordinate_name(i) for i in fgd.constant_features()]}
-    with artifact_writer(cfg["out"], "eval_motion", inputs={k: cfg.get(k) for k in
+    with artifact_writer(o.out, "eval_motion", inputs={k: getattr(o, k) for k in
                          ("corpus", "libraries", "classifier", "word_selector", "fgd_ae")},
-                         config=cfg, overwrite=cfg["overwrite"]) as w:
+                         config=cfg, overwrite=o.overwrite) as w:
         w.write_json("metrics.json", {
             "results": results, "results_sd": spread, "seeds": seeds, "fgd_autoencoder": fgd_prov, "fps": fps,
             "split": split, "segments": [s.id for s in segs], "noise_floor_from": floor_from,
@@ -273,7 +300,7 @@ def eval_motion_command(cfg: dict) -> None:
         w.file("report.md").write_text(table + "\n" + "\n".join(f"![{p}]({p})" for p in plots) + "\n")
         w.counts.update(segments=len(segs))
     print(table)
-    print(f"report: {Path(cfg['out']) / 'report.md'}")
+    print(f"report: {Path(o.out) / 'report.md'}")
 
 
 COLUMNS = [("acceleration", "accel m/s²", "{:.2f}"), ("jerk", "jerk m/s³", "{:.1f}"),

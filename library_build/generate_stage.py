@@ -4,16 +4,63 @@ from __future__ import annotations
 
 import logging
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from tgt_dataset.artifacts import artifact_writer
 from tgt_dataset.errors import TgtError
+from tgt_dataset.params import Common, build_params
 
 from .generate import GeneratorConfig, Generator
 
 log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, kw_only=True)
+class GeneratorOptions(Common):
+    """The generator's inputs and settings that `tgt generate`, `tgt eval motion` and `tgt study export` share:
+    `preset`, then any setting given (null keeps the preset's; configs/generate.yaml says what each is)."""
+
+    libraries: str
+    classifier: str
+    word_selector: str
+    robot_library: str | None = None
+    encoder: str | None = None
+    preset: str = "default"
+    blend: int | None = None
+    join: str | None = None
+    smooth_sigma: float | None = None
+    window: int | None = None
+    sample: str | None = None
+    rest_pause_s: float | None = None
+    fps: float = 25.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class MotionOptions(GeneratorOptions):
+    """... and the settings `tgt generate` and `tgt eval motion` also share."""
+
+    torso_sigma: float | None = None
+    no_gesture: str | None = None
+    beat_shorten: str | None = None
+    beat_max_speedup: float | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class GenerateOptions(MotionOptions):
+    """configs/generate.yaml."""
+
+    out: str
+    text: str | None = None
+    audio: str | None = None
+    words: str | None = None
+    method: str = "ours"
+    tts: str = "espeak"
+    rest_frames: int | None = 12
+    video: bool = True
+    recording: bool = True
 
 
 def default_robot_library() -> Path | None:
@@ -107,42 +154,42 @@ def read_word_file(path):
 
 def generate_command(cfg: dict) -> None:
     t0 = time.perf_counter()
-    gcfg = config_from(cfg)
-    method = cfg["method"]
-    gen = load_generator(cfg["libraries"], cfg["classifier"], cfg["word_selector"],
-                         robot_library=cfg.get("robot_library"), encoder=cfg.get("encoder"),
-                         device=_device(cfg["device"]), tts=None if cfg.get("audio") else cfg["tts"],
-                         config=gcfg, methods=(method,))
+    o = build_params(GenerateOptions, cfg, "generate")
+    method = o.method
+    gen = load_generator(o.libraries, o.classifier, o.word_selector, robot_library=o.robot_library,
+                         encoder=o.encoder, device=_device(o.device), tts=None if o.audio else o.tts,
+                         config=config_from(o), methods=(method,))
     t1 = time.perf_counter()
-    if cfg.get("audio"):
-        if not cfg.get("words"):
+    if o.audio:
+        if not o.words:
             raise TgtError("audio=<wav> needs words=<timings file> (Gentle JSON, TextGrid, Google STT or tgt JSON)")
-        audio, sr, words = read_speech(cfg["audio"], cfg["words"])
-        motion = gen.generate(method=method, seed=int(cfg["seed"]), audio=audio, sample_rate=sr, words=words)
+        audio, sr, words = read_speech(o.audio, o.words)
+        motion = gen.generate(method=method, seed=o.seed, audio=audio, sample_rate=sr, words=words)
     else:
-        if not cfg.get("text"):
+        if not o.text:
             raise TgtError("give text=\"...\" (or audio=<wav> words=<timings>)")
-        motion = gen.generate(cfg["text"], method=method, seed=int(cfg["seed"]))
+        motion = gen.generate(o.text, method=method, seed=o.seed)
     t2 = time.perf_counter()
     from .generate_outputs import write_outputs
 
-    inputs = {k: cfg.get(k) for k in ("libraries", "classifier", "word_selector", "audio", "words")}
-    with artifact_writer(cfg["out"], "generate", inputs=inputs, config=cfg, overwrite=cfg["overwrite"]) as w:
-        files = write_outputs(w, motion, video=bool(cfg["video"]), recording=bool(cfg["recording"]))
+    inputs = {k: getattr(o, k) for k in ("libraries", "classifier", "word_selector", "audio", "words")}
+    with artifact_writer(o.out, "generate", inputs=inputs, config=cfg, overwrite=o.overwrite) as w:
+        files = write_outputs(w, motion, video=o.video, recording=o.recording)
     log.info("loaded models in %.0f ms; wrote %s", 1000 * (t1 - t0), ", ".join(files.values()))
-    print(f"outputs in {cfg['out']}: " + ", ".join(sorted(files.values())))
+    print(f"outputs in {o.out}: " + ", ".join(sorted(files.values())))
     print(f"generated {motion.duration:.2f} s of motion for {len(motion.speech.words)} words in "
           f"{1000 * (t2 - t1):.0f} ms")
 
 
-def config_from(cfg: dict) -> GeneratorConfig:
-    """The generator settings of a command's config: `preset` (default | paper), then any of its keys given
-    (blend, smooth_sigma, rest_frames, window, sample; null keeps the preset's value)."""
-    keys = {"blend": int, "smooth_sigma": float, "rest_frames": int, "window": int, "sample": str, "join": str,
-            "rest_pause_s": float, "torso_sigma": float, "no_gesture": str, "beat_shorten": str,
-            "beat_max_speedup": float}
-    over = {k: f(cfg[k]) for k, f in keys.items() if cfg.get(k) not in (None, "", "null", "auto")}
-    return GeneratorConfig.preset_config(str(cfg.get("preset") or "default"), fps=float(cfg.get("fps", 25)), **over)
+PRESET_KEYS = ("blend", "smooth_sigma", "rest_frames", "window", "sample", "join", "rest_pause_s", "torso_sigma",
+               "no_gesture", "beat_shorten", "beat_max_speedup")
+
+
+def config_from(o: GeneratorOptions) -> GeneratorConfig:
+    """The generator settings of a command's options: `preset` (default | paper), then any of PRESET_KEYS the
+    command has and is given (null keeps the preset's value)."""
+    over = {k: getattr(o, k) for k in PRESET_KEYS if getattr(o, k, None) not in (None, "", "null", "auto")}
+    return GeneratorConfig.preset_config(o.preset or "default", fps=o.fps, **over)
 
 
 def _device(spec: str) -> str:

@@ -17,11 +17,13 @@ from __future__ import annotations
 
 import logging
 import subprocess
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from tgt_dataset.errors import TgtError
+from tgt_dataset.params import Common, build_params
 from tgt_dataset.motion.keyframes import motion_energy
 from tgt_dataset.motion.laban import LIMBS, STATES
 from tgt_dataset.qa.viewer import (DEFAULT_BIND, check_bind, find_viewer, rrd_written_atomically, screenshot_command,
@@ -250,29 +252,39 @@ def screenshot(rrd: Path, png: Path, size: str = "1600x1000", timeout: float = 1
     return True
 
 
-QA_KEYS = {"library", "out", "which", "clusters", "per_cluster", "beats", "no_gestures", "screenshot",
-           "window_size", "bind"}
-from tgt_dataset.config import check_options  # noqa: E402
+@dataclass(frozen=True, kw_only=True)
+class QALibraryOptions(Common):
+    """configs/qa_library.yaml."""
+
+    library: str
+    out: str
+    which: str = "all"
+    clusters: int = 12
+    per_cluster: int = 3
+    beats: int = 12
+    no_gestures: int = 12
+    screenshot: str | None = None
+    window_size: str = "1600x1000"
+    bind: str | None = DEFAULT_BIND
 
 
 def qa_library_command(cfg: dict) -> None:
-    check_options(cfg, QA_KEYS, "qa library")
-    out = Path(cfg["out"])
+    o = build_params(QALibraryOptions, cfg, "qa library")
+    out = Path(o.out)
     if out.suffix != ".rrd":
         raise TgtError(f"qa library: out={out} must end in .rrd")
-    if out.exists() and not cfg["overwrite"]:
+    if out.exists() and not o.overwrite:
         raise TgtError(f"{out} already exists; pass overwrite=true to replace it")
-    bind = check_bind(cfg.get("bind"))
-    which = NAMES if str(cfg["which"]) == "all" else tuple(w.strip() for w in str(cfg["which"]).split(","))
+    bind = check_bind(o.bind)
+    which = NAMES if o.which == "all" else tuple(w.strip() for w in o.which.split(","))
     bad = [w for w in which if w not in NAMES]
     if bad:
         raise TgtError(f"qa library: unknown library {', '.join(bad)}; expected all or {', '.join(NAMES)}")
-    libs = load_libraries(cfg["library"])  # browsing runs no text query: the encoder never loads
-    shown = record_libraries(libs, out, which, int(cfg["clusters"]), int(cfg["per_cluster"]), int(cfg["beats"]),
-                             int(cfg["no_gestures"]), int(cfg["seed"]))
+    libs = load_libraries(o.library)  # browsing runs no text query: the encoder never loads
+    shown = record_libraries(libs, out, which, o.clusters, o.per_cluster, o.beats, o.no_gestures, o.seed)
     shot = ""
-    if cfg.get("screenshot"):
-        png = Path(cfg["screenshot"])
-        shot = (f", screenshot {png}" if screenshot(out, png, str(cfg["window_size"]), bind=bind)
+    if o.screenshot:
+        png = Path(o.screenshot)
+        shot = (f", screenshot {png}" if screenshot(out, png, o.window_size, bind=bind)
                 else ", no screenshot (see log)")
     print(f"wrote {out}: " + ", ".join(f"{n} {k}" for k, n in shown.items()) + shot)

@@ -13,13 +13,13 @@ it validates on its own (`tgt validate <out>/beat`).
 from __future__ import annotations
 
 import logging
-from dataclasses import fields
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from tgt_dataset.artifacts import artifact_writer, write_json
-from tgt_dataset.config import COMMON_KEYS
 from tgt_dataset.corpus import read_corpus
 from tgt_dataset.errors import TgtError
+from tgt_dataset.params import Common, build_params
 from tgt_dataset.provenance import STAGE_FILE, file_manifest, stage_record
 from tgt_dataset.skeletons import CANONICAL
 
@@ -33,8 +33,6 @@ from .no_gesture import NoGestureParams, build_no_gesture_library
 log = logging.getLogger(__name__)
 
 TYPE_OF = {"imagistic": "Imagistic", "beat": "Beat", "no_gesture": "No-Gesture"}
-CONFIG_KEYS = {"executor", "ray_address", "corpus", "out", "library", "stream", "fps", "source", "encoder", "encoder_batch", "progress",
-               "limits", "beat", "imagistic", "energy", "split"}
 
 
 def build_libraries(corpus, out, libraries=NAMES, *, fps: float = 25.0, stream: str = "3d", source: str = "auto",
@@ -156,52 +154,65 @@ def summary_line(stats: dict) -> str:
 
 
 # -- CLI -------------------------------------------------------------------------------------------------------
-def _params(cls, values: dict | None, what: str, **extra):
-    values = dict(values or {})
-    names = {f.name for f in fields(cls)}
-    unknown = set(values) - names
-    if unknown:
-        raise TgtError(f"build-libraries: unknown {what} option(s) {', '.join(sorted(unknown))}; "
-                       f"accepted: {', '.join(sorted(names - set(extra)))}")
-    values.update(extra)
-    return cls(**values)
+@dataclass(frozen=True)
+class LimitOptions:
+    """What a library accepts, in seconds (Limits holds frames at the library rate)."""
+
+    min_seconds: float = 0.4
+    max_seconds: float = 10.0
+    max_missing: float = 0.2  # fraction of frames with an arm or torso joint missing
 
 
-def limits_from_config(cfg: dict, fps: float) -> dict[str, Limits]:
+@dataclass(frozen=True)
+class LimitsOptions:
+    imagistic: LimitOptions = LimitOptions()
+    beat: LimitOptions = LimitOptions()
+    no_gesture: LimitOptions = LimitOptions(max_seconds=12.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class BuildLibrariesOptions(Common):
+    """configs/build_libraries.yaml. The energy smoothing is the no-gesture library's and the beats' too; the
+    imagistic clustering is seeded by `seed`."""
+
+    corpus: str
+    out: str
+    split: str = "auto"
+    library: str = "all"
+    stream: str = "3d"
+    fps: float = 25.0
+    source: str = "auto"
+    encoder: str | None = None
+    encoder_batch: int = 32
+    progress: bool = True
+    limits: LimitsOptions = LimitsOptions()
+    energy: NoGestureParams = NoGestureParams()
+    beat: BeatParams = BeatParams()
+    imagistic: ImagisticParams = ImagisticParams()
+    executor: str = "local"
+    ray_address: str | None = None
+
+
+def limits_at(limits: LimitsOptions, fps: float) -> dict[str, Limits]:
+    """Each library's limits in frames at the library rate."""
     out = {}
-    for name, lim in (cfg.get("limits") or {}).items():
-        if name not in NAMES:
-            raise TgtError(f"build-libraries: limits for unknown library {name!r}; expected {', '.join(NAMES)}")
-        unknown = set(lim) - {"min_seconds", "max_seconds", "max_missing"}
-        if unknown:
-            raise TgtError(f"build-libraries: unknown limits.{name} option(s) {', '.join(sorted(unknown))}")
-        out[name] = Limits(min_frames=int(round(float(lim["min_seconds"]) * fps)),
-                           max_frames=int(round(float(lim["max_seconds"]) * fps)),
-                           max_missing_fraction=float(lim["max_missing"]))
+    for name in NAMES:
+        lim = getattr(limits, name)
+        out[name] = Limits(min_frames=int(round(lim.min_seconds * fps)), max_frames=int(round(lim.max_seconds * fps)),
+                           max_missing_fraction=lim.max_missing)
     return out
 
 
 def build_libraries_command(cfg: dict) -> None:
-    unknown = set(cfg) - CONFIG_KEYS - COMMON_KEYS  # a direct caller of the handler gets the same check as the CLI
-    if unknown:
-        raise TgtError(f"build-libraries: unknown option(s) {', '.join(sorted(unknown))}; "
-                       f"accepted: {', '.join(sorted(CONFIG_KEYS))}")
-    fps = float(cfg["fps"])
-    which = str(cfg["library"])
-    libraries = NAMES if which == "all" else tuple(w.strip() for w in which.split(","))
-    energy = dict(cfg.get("energy") or {})
-    img = dict(cfg.get("imagistic") or {})
+    o = build_params(BuildLibrariesOptions, cfg, "build-libraries")
+    libraries = NAMES if o.library == "all" else tuple(w.strip() for w in o.library.split(","))
     stats = build_libraries(
-        Path(cfg["corpus"]), Path(cfg["out"]), libraries, fps=fps, stream=str(cfg["stream"]),
-        source=str(cfg["source"]), limits=limits_from_config(cfg, fps),
-        beat=_params(BeatParams, dict(cfg.get("beat") or {}, **energy), "beat"),
-        no_gesture=_params(NoGestureParams, energy, "energy"),
-        imagistic=_params(ImagisticParams, img, "imagistic", seed=int(cfg["seed"])),
-        encoder=cfg.get("encoder"), device=str(cfg.get("device", "cpu")),
-        encoder_batch=int(cfg.get("encoder_batch", 32)),
+        Path(o.corpus), Path(o.out), libraries, fps=o.fps, stream=o.stream, source=o.source,
+        limits=limits_at(o.limits, o.fps), beat=replace(o.beat, window=o.energy.window, sigma=o.energy.sigma),
+        no_gesture=o.energy, imagistic=replace(o.imagistic, seed=o.seed), encoder=o.encoder, device=o.device,
+        encoder_batch=o.encoder_batch,
         config={k: v for k, v in cfg.items() if k not in ("executor", "ray_address")},  # how it ran: not recorded
-        overwrite=bool(cfg["overwrite"]), progress=bool(cfg["progress"]), split=str(cfg.get("split") or "auto"),
-        workers=int(cfg.get("workers") or 1), executor=str(cfg.get("executor") or "local"),
-        ray_address=cfg.get("ray_address") or None)
-    print(f"wrote {cfg['out']}")
+        overwrite=o.overwrite, progress=o.progress, split=o.split or "auto", workers=o.workers or 1,
+        executor=o.executor, ray_address=o.ray_address or None)
+    print(f"wrote {o.out}")
     print(summary_line(stats))

@@ -8,35 +8,54 @@ from __future__ import annotations
 
 import logging
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import TgtError
+from .params import Common, build_params
 
 log = logging.getLogger(__name__)
 
 
-def demo_steps(cfg: dict) -> list[tuple[str, list[str]]]:
+@dataclass(frozen=True, kw_only=True)
+class DemoOptions(Common):
+    """configs/demo.yaml."""
+
+    preset: str = "default"
+    talks: int = 8
+    clips_per_talk: int = 6
+    eval_segments: int = 12
+    heldout_talks: int = 3
+    lifter_epochs: int = 6
+    lifter_talks: int = 8
+    release_version: str = "0.1.0"
+    sentences: tuple[str, ...] = ("The economy will grow into a big circle of trade around the world",
+                                  "I really think that we should push this idea forward together",
+                                  "So let me show you how small the box was and how it exploded")
+
+
+def demo_steps(o: DemoOptions) -> list[tuple[str, list[str]]]:
     """(command, overrides) for every step; `preset` tiny shrinks the training steps for tests."""
     from .cli import as_typed  # demo sentences are free text, as a person would type them
-    work = str(Path(cfg["work"]).resolve())
-    tiny = cfg["preset"] == "tiny"
-    common = [f"work={work}", f"seed={cfg['seed']}", f"workers={cfg['workers']}", f"device={cfg['device']}"]
-    if cfg["overwrite"]:
+    work = str(Path(o.work).resolve())
+    tiny = o.preset == "tiny"
+    common = [f"work={work}", f"seed={o.seed}", f"workers={o.workers}", f"device={o.device}"]
+    if o.overwrite:
         common.append("overwrite=true")
     # the default (temporal) lifter, trained briefly (batch 32: half the cost of 64 for the same quality on a
     # tuning corpus, docs/decisions/temporal-lifter.md) on one thread (several times faster than torch's default
     # when the cores are shared): the demo must finish in minutes on 2 cores
     lifter = (["max_epochs=2", "steps_per_epoch=50", "hidden=128", "val_poses=500", "stat_poses=2000",
                "temporal.channels=32"] if tiny
-              else [f"max_epochs={cfg['lifter_epochs']}", "steps_per_epoch=150", "batch_size=32"]) + ["threads=1"]
+              else [f"max_epochs={o.lifter_epochs}", "steps_per_epoch=150", "batch_size=32"]) + ["threads=1"]
     text = ["encoder=tiny", "epochs=2"] if tiny else []
     steps = [
-        ("synth", [f"talks={cfg['talks']}", f"clips_per_talk={cfg['clips_per_talk']}"]),
+        ("synth", [f"talks={o.talks}", f"clips_per_talk={o.clips_per_talk}"]),
         ("ingest", ["source=synth", f"input={work}/synth"]),
         # the lifter learns from a separate synthetic corpus (another seed: other speakers and talks), never
         # from the true 3D of the talks it lifts; `lift` then scores its 3D against that truth
-        ("synth", [f"talks={cfg['talks'] if tiny else cfg['lifter_talks']}", f"clips_per_talk={cfg['clips_per_talk']}",
-                   f"out={work}/lifter_synth", f"seed={int(cfg['seed']) + 2000}"]),
+        ("synth", [f"talks={o.talks if tiny else o.lifter_talks}", f"clips_per_talk={o.clips_per_talk}",
+                   f"out={work}/lifter_synth", f"seed={o.seed + 2000}"]),
         ("train lifter", [f"data=[{work}/lifter_synth/corpus]"] + lifter),
         ("lift", [f"truth={work}/synth/corpus"]),
         ("annotate import", []),
@@ -45,7 +64,7 @@ def demo_steps(cfg: dict) -> list[tuple[str, list[str]]]:
         ("train word-selector", text),
         ("build-libraries", ["encoder=tiny"] if tiny else []),
     ]
-    for i, sentence in enumerate(cfg["sentences"]):
+    for i, sentence in enumerate(o.sentences):
         steps.append(("generate", [as_typed(f"text={sentence}"), f"out={work}/generated/demo_{i}"]
                       + (["video=false"] if tiny else [])))
     steps += [
@@ -53,16 +72,16 @@ def demo_steps(cfg: dict) -> list[tuple[str, list[str]]]:
         ("train fgd-ae", [f"corpus={work}/synth/corpus"] + (["epochs=3"] if tiny else [])),
         # evaluated on talks no model or library has seen: a second synthetic corpus of another seed, its true
         # 3D the ground truth (eval motion refuses any model or library whose provenance holds one of them)
-        ("synth", [f"talks={cfg['heldout_talks']}", f"clips_per_talk={cfg['clips_per_talk']}",
-                   f"out={work}/heldout", f"seed={int(cfg['seed']) + 1000}"]),
+        ("synth", [f"talks={o.heldout_talks}", f"clips_per_talk={o.clips_per_talk}",
+                   f"out={work}/heldout", f"seed={o.seed + 1000}"]),
         ("eval motion", [f"corpus={work}/heldout/corpus", f"audio_dir={work}/heldout/audio", "split=all",
-                         f"max_segments={cfg['eval_segments']}"]),
-        ("release", [f"version={cfg['release_version']}"]),
+                         f"max_segments={o.eval_segments}"]),
+        ("release", [f"version={o.release_version}"]),
     ]
     out = []
     for name, extra in steps:  # a step's own seed= replaces the common one
-        own = {o.split("=", 1)[0] for o in extra}
-        out.append((name, [o for o in common if o.split("=", 1)[0] not in own] + extra))
+        own = {x.split("=", 1)[0] for x in extra}
+        out.append((name, [x for x in common if x.split("=", 1)[0] not in own] + extra))
     return out
 
 
@@ -71,19 +90,20 @@ def demo_command(cfg: dict) -> None:
 
     from .cli import COMMANDS, compose_config
 
-    work = Path(cfg["work"])
-    if not cfg["overwrite"] and work.is_dir() and any(work.iterdir()):
+    o = build_params(DemoOptions, cfg, "demo")
+    work = Path(o.work)
+    if not o.overwrite and work.is_dir() and any(work.iterdir()):
         raise TgtError(f"workspace {work} is not empty (a previous demo?); pass work=<new dir>, or "
                        "overwrite=true to rebuild every artifact in it")
-    steps = demo_steps(cfg)
+    steps = demo_steps(o)
     t_all = time.perf_counter()
     timings = []
     for name, overrides in steps:
-        if name == "release" and (work / "releases" / str(cfg["release_version"])).exists():
-            print(f"\n== tgt release: {cfg['release_version']} exists and releases are immutable: skipped "
+        if name == "release" and (work / "releases" / str(o.release_version)).exists():
+            print(f"\n== tgt release: {o.release_version} exists and releases are immutable: skipped "
                   "(release_version=<new> makes another)")
             continue
-        print(f"\n== tgt {name} " + " ".join(o for o in overrides if not o.startswith(("work=", "seed=", "workers=", "device="))))
+        print(f"\n== tgt {name} " + " ".join(x for x in overrides if not x.startswith(("work=", "seed=", "workers=", "device="))))
         handler, config_name, _, _ = COMMANDS[name]
         sub = compose_config(config_name, overrides)
         module, func = handler.split(":")

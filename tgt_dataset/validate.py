@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .artifacts import load_npz, read_stage
 from .errors import TgtError
+from .params import Common, build_params
 from .provenance import sha256_file
 
 
@@ -122,11 +124,19 @@ def _stream_problems(f, stream: str, seq, seg) -> list[str]:
     return out
 
 
+@dataclass(frozen=True, kw_only=True)
+class ValidateOptions(Common):
+    """configs/validate.yaml."""
+
+    path: str
+
+
 def validate_command(cfg: dict) -> None:
-    problems = validate_artifact(cfg["path"])
+    path = build_params(ValidateOptions, cfg, "validate").path
+    problems = validate_artifact(path)
     for p in problems:
         print(p)
     if problems:
-        raise TgtError(f"{cfg['path']}: {len(problems)} problem(s)")
-    stage = json.loads((Path(cfg["path"]) / "_stage.json").read_text())
-    print(f"{cfg['path']}: ok ({stage['stage']} artifact, {len(stage['files'])} files)")
+        raise TgtError(f"{path}: {len(problems)} problem(s)")
+    stage = json.loads((Path(path) / "_stage.json").read_text())
+    print(f"{path}: ok ({stage['stage']} artifact, {len(stage['files'])} files)")

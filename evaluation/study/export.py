@@ -133,11 +133,11 @@ def readme(key: dict, media_base_url: str) -> str:
         "it**; `tgt study import` and `tgt study analyze` read it.", ""])
 
 
-def export(cfg: dict, writer, specs, items, segments, corpus, design: str, question: str, qtext: str, checks,
+def export(o, writer, specs, items, segments, corpus, design: str, question: str, qtext: str, checks,
            sessions: int, seed: int, fps: float, camera: Camera, audio: bool, media_base_url: str, pairs=None) -> dict:
     from .systems import produce
 
-    motions = produce(cfg, specs, items, segments, corpus, fps, seed)
+    motions = produce(o, specs, items, segments, corpus, fps, seed)
     item_rows = [{"id": it.id, "text": it.text, "duration": round(it.duration, 3)} for it in items]
     key = build_design(design, question, qtext, item_rows, [s.name for s in specs], checks, sessions, seed,
                        pairs=pairs)

@@ -8,22 +8,18 @@ import json
 import logging
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
-from tgt_dataset.artifacts import artifact_writer, check_can_write, read_stage, read_table
 from annotation.workers import FilterParams
-from tgt_dataset.config import check_options
+from library_build.generate_stage import GeneratorOptions
+from tgt_dataset.artifacts import artifact_writer, check_can_write, read_stage, read_table
 from tgt_dataset.errors import InputError, TgtError
-from tgt_dataset.params import Common, build_params
+from tgt_dataset.params import Common, build_params, narrow
+
+from .design import CheckParams
+from .simulate import RaterParams
 
 log = logging.getLogger(__name__)
-
-EXPORT_KEYS = {"design", "question", "question_text", "systems", "pairs", "segments", "texts", "corpus", "audio_dir", "split",
-               "sessions", "attention", "audio", "size", "media_base_url", "libraries", "classifier",
-               "word_selector", "robot_library", "encoder", "tts", "preset", "blend", "join", "smooth_sigma",
-               "window", "sample", "rest_pause_s", "fps", "out"}
-SIMULATE_KEYS = {"study", "truth", "raters", "bias_sd", "noise_sd", "stimulus_sd", "inattentive", "low_approval",
-                 "mismatch_penalty", "tie_band", "velocity_slope", "out"}
-ANALYZE_KEYS = {"study", "imported", "alpha", "bootstrap", "include_filtered", "out"}
 
 
 def read_key(study) -> dict:
@@ -45,77 +41,86 @@ def read_key(study) -> dict:
     return key
 
 
-def _int(cfg, k, lo=None):
-    try:
-        v = int(cfg[k])
-    except (TypeError, ValueError):
-        raise TgtError(f"{k} must be a whole number, got {cfg[k]!r}")
-    if lo is not None and v < lo:
+def _at_least(o, k: str, lo: int) -> int:
+    v = getattr(o, k)
+    if v < lo:
         raise TgtError(f"{k} must be at least {lo}, got {v}")
     return v
 
 
 # -- export -------------------------------------------------------------------------------------------------
+@dataclass(frozen=True, kw_only=True)
+class StudyExportOptions(GeneratorOptions):
+    """configs/study_export.yaml: the study, and the generator's inputs and settings for `ours`."""
+
+    corpus: str
+    audio_dir: str
+    out: str
+    design: str = "parallel"
+    question: str = "human_likeness"
+    question_text: str | None = ""
+    systems: tuple[str, ...] | str = ("ground_truth", "ours", "random", "robot")
+    pairs: Any = None  # pairwise: [[a, b], ...] (resolve_pairs checks it)
+    segments: int = 8
+    texts: tuple[str, ...] | None = None
+    split: str = "all"
+    sessions: int = 10
+    attention: CheckParams = CheckParams()
+    audio: bool = True
+    size: int = 320
+    media_base_url: str | None = ""
+    tts: str = "espeak"
+
+
 def export_command(cfg: dict) -> None:
     from tgt_dataset.corpus import read_corpus
 
-    from .design import CheckParams, question_text, resolve_pairs
+    from .design import question_text, resolve_pairs
     from .export import export
     from .render import Camera
     from .systems import corpus_items, parse_systems, text_items
 
-    check_options(cfg, EXPORT_KEYS, "study export")
-    design = str(cfg["design"])
+    o = build_params(StudyExportOptions, cfg, "study export")
+    design = o.design
     if design not in ("parallel", "pairwise"):
         raise TgtError(f"study export: design must be parallel or pairwise, got {design!r}")
-    qtext = question_text(design, str(cfg["question"]), str(cfg["question_text"] or ""))
-    specs = parse_systems(cfg["systems"])
-    att = dict(cfg["attention"] or {})
-    unknown = set(att) - set(CheckParams.__dataclass_fields__)
-    if unknown:
-        raise TgtError(f"study export: unknown attention.{', attention.'.join(sorted(unknown))}; accepted: "
-                       f"{', '.join(CheckParams.__dataclass_fields__)}")
-    try:
-        checks = CheckParams(**{k: (str(v) if k == "reference" else int(v)) for k, v in att.items()})
-    except (TypeError, ValueError) as e:
-        raise TgtError(f"study export: attention.mismatch, .given and .tolerance are whole numbers ({e})")
-    if not cfg["audio"] and checks.mismatch:
+    qtext = question_text(design, o.question, o.question_text or "")
+    specs = parse_systems(o.systems)
+    checks = o.attention
+    if not o.audio and checks.mismatch:
         log.warning("audio=false: the mismatched-speech check has no speech to mismatch; attention.mismatch=0 "
                     "turns it off")
-    pairs = cfg.get("pairs") or None
+    pairs = o.pairs or None
     if pairs is not None:
         if design != "pairwise":
             raise TgtError("study export: pairs= is for design=pairwise")
         resolve_pairs([s.name for s in specs], pairs)  # refuse a bad list before any work
-    size = _int(cfg, "size", 32)
-    fps = float(cfg["fps"])
-    seed = int(cfg["seed"])
-    out = Path(cfg["out"])
-    check_can_write(out, bool(cfg["overwrite"]))
+    size = _at_least(o, "size", 32)
+    out = Path(o.out)
+    check_can_write(out, o.overwrite)
     corpus, segments = None, None
     inputs = {}
-    if cfg.get("texts"):
+    if o.texts:
         from tgt_dataset.speech.tts import get_tts
 
         if any(s.name == "ground_truth" for s in specs):
             raise TgtError("study export: ground_truth needs corpus segments (texts= have no true motion)")
 
-        texts = [str(t) for t in cfg["texts"]]
-        items = text_items(texts, get_tts(str(cfg["tts"])))
+        items = text_items(list(o.texts), get_tts(o.tts))
     else:
-        corpus = read_corpus(cfg["corpus"])
-        items, segments = corpus_items(corpus, cfg["audio_dir"], str(cfg["split"]), _int(cfg, "segments", 1), seed)
+        corpus = read_corpus(o.corpus)
+        items, segments = corpus_items(corpus, o.audio_dir, o.split, _at_least(o, "segments", 1), o.seed)
         inputs["corpus"] = corpus.path
     for k in ("libraries", "classifier", "word_selector"):
-        if any(s.name in ("ours", "ours_paper", "random", "robot") for s in specs) and cfg.get(k):
-            inputs[k] = cfg[k]
+        if any(s.name in ("ours", "ours_paper", "random", "robot") for s in specs) and getattr(o, k):
+            inputs[k] = getattr(o, k)
     for s in specs:
         if s.folder is not None:
             inputs[f"system:{s.name}"] = s.folder
-    with artifact_writer(out, "study_export", inputs=inputs, config=cfg, overwrite=bool(cfg["overwrite"])) as w:
-        counts = export(cfg, w, specs, items, segments, corpus, design, str(cfg["question"]), qtext, checks,
-                        _int(cfg, "sessions", 1), seed, fps, Camera(size=size), bool(cfg["audio"]),
-                        str(cfg["media_base_url"] or ""), pairs=pairs)
+    with artifact_writer(out, "study_export", inputs=inputs, config=cfg, overwrite=o.overwrite) as w:
+        counts = export(o, w, specs, items, segments, corpus, design, o.question, qtext, checks,
+                        _at_least(o, "sessions", 1), o.seed, o.fps, Camera(size=size), o.audio,
+                        o.media_base_url or "", pairs=pairs)
     print(f"exported a {design} study of {counts['systems']} systems on {counts['items']} items: "
           f"{counts['stimuli']} stimulus videos, {counts['pages']} pages, {counts['sessions']} sessions -> {out} "
           f"(upload media/; keep private/ private)")
@@ -133,24 +138,29 @@ def read_input_rows(study) -> list[dict]:
     return rows
 
 
-def simulate_command(cfg: dict) -> None:
-    from .simulate import RaterParams, parse_truth, simulate_results
+@dataclass(frozen=True, kw_only=True)
+class SimulateOptions(RaterParams, Common):
+    """configs/study_simulate.yaml: the raters' RaterParams, and the truth they answer by."""
 
-    check_options(cfg, SIMULATE_KEYS, "study simulate")
-    key = read_key(cfg["study"])
-    truth = parse_truth(cfg["truth"], key["systems"])
-    try:
-        params = RaterParams(**{k: float(cfg[k]) for k in ("bias_sd", "noise_sd", "stimulus_sd", "inattentive",
-                                                           "low_approval", "mismatch_penalty", "tie_band",
-                                                           "velocity_slope")})
-    except (TypeError, ValueError) as e:
-        raise TgtError(f"study simulate: rater parameters must be numbers ({e})")
-    out = Path(cfg["out"])
+    study: str
+    truth: Any  # system -> true mean rating (parse_truth checks it)
+    out: str
+    raters: int = 40
+
+
+def simulate_command(cfg: dict) -> None:
+    from .simulate import parse_truth, simulate_results
+
+    o = build_params(SimulateOptions, cfg, "study simulate")
+    key = read_key(o.study)
+    truth = parse_truth(o.truth, key["systems"])
+    params = narrow(RaterParams, o)
+    out = Path(o.out)
     truth_file = out.with_name(out.name + ".truth.json")
-    check_can_write(out, bool(cfg["overwrite"]))
-    check_can_write(truth_file, bool(cfg["overwrite"]))
-    text, population = simulate_results(key, read_input_rows(cfg["study"]), truth, _int(cfg, "raters", 1), params,
-                                        int(cfg["seed"]))
+    check_can_write(out, o.overwrite)
+    check_can_write(truth_file, o.overwrite)
+    text, population = simulate_results(key, read_input_rows(o.study), truth, _at_least(o, "raters", 1), params,
+                                        o.seed)
     out.parent.mkdir(parents=True, exist_ok=True)
     for path, content in ((out, text), (truth_file, json.dumps(population, indent=1) + "\n")):
         tmp = path.with_name(f".{path.name}.tmp")
@@ -193,6 +203,18 @@ def import_command(cfg: dict) -> None:
 
 
 # -- analyze ------------------------------------------------------------------------------------------------
+@dataclass(frozen=True, kw_only=True)
+class AnalyzeOptions(Common):
+    """configs/study_analyze.yaml."""
+
+    study: str
+    imported: str
+    out: str
+    alpha: float = 0.05
+    bootstrap: int = 2000
+    include_filtered: bool = False
+
+
 def analyze_command(cfg: dict) -> None:
     import pandas as pd
 
@@ -200,9 +222,9 @@ def analyze_command(cfg: dict) -> None:
     from .report import boxplot, report_md, significance_plot, velocity_plot
     from .results import RATING_COLUMNS
 
-    check_options(cfg, ANALYZE_KEYS, "study analyze")
-    key = read_key(cfg["study"])
-    imp = Path(cfg["imported"])
+    o = build_params(AnalyzeOptions, cfg, "study analyze")
+    key = read_key(o.study)
+    imp = Path(o.imported)
     st = read_stage(imp)
     if st.get("stage") != "study_import":
         raise InputError(imp, f"expected a `tgt study import` artifact, got stage {st.get('stage')!r}")
@@ -210,21 +232,21 @@ def analyze_command(cfg: dict) -> None:
     foreign = sorted(set(ratings["stimulus"]) - set(key["stimuli"]))
     if foreign:
         raise InputError(imp, f"{len(foreign)} rated stimuli (e.g. {foreign[0]}) are not in the key of study "
-                         f"{cfg['study']}: imported from another study's results?")
-    if not cfg["include_filtered"]:
+                         f"{o.study}: imported from another study's results?")
+    if not o.include_filtered:
         ratings = ratings[~ratings["filtered"].astype(bool)]
     if not len(ratings):
         raise InputError(imp, "no rating is left after the exclusions (include_filtered=true analyses all)")
-    alpha = float(cfg["alpha"])
+    alpha = o.alpha
     if not 0 < alpha < 1:
         raise TgtError(f"study analyze: alpha must be in (0, 1), got {alpha}")
-    n_boot = _int(cfg, "bootstrap", 100)
+    n_boot = _at_least(o, "bootstrap", 100)
     systems = list(key["systems"])
-    stim = pd.read_csv(Path(cfg["study"]) / "private" / "stimuli.csv", dtype={"stimulus": str, "item": str})
-    with artifact_writer(cfg["out"], "study_analyze", inputs={"study": cfg["study"], "imported": imp}, config=cfg,
-                         overwrite=bool(cfg["overwrite"])) as w:
+    stim = pd.read_csv(Path(o.study) / "private" / "stimuli.csv", dtype={"stimulus": str, "item": str})
+    with artifact_writer(o.out, "study_analyze", inputs={"study": o.study, "imported": imp}, config=cfg,
+                         overwrite=o.overwrite) as w:
         if key["design"] == "parallel":
-            res = analyze_parallel(ratings, systems, alpha, n_boot, int(cfg["seed"]))
+            res = analyze_parallel(ratings, systems, alpha, n_boot, o.seed)
         else:
             res = analyze_pairwise(ratings, systems, alpha)
         vel_df, vel = velocity_relation(ratings, stim, key["design"])
@@ -243,5 +265,5 @@ def analyze_command(cfg: dict) -> None:
         report = report_md(key, res, vel, st.get("counts", {}), alpha, n_boot, pictures)
         w.file("report.md").write_text(report)
         w.counts.update(ratings=int(len(ratings)))
-    print(f"analysed {len(ratings)} ratings of {len(systems)} systems -> {Path(cfg['out']) / 'report.md'}")
+    print(f"analysed {len(ratings)} ratings of {len(systems)} systems -> {Path(o.out) / 'report.md'}")
     print("ranking: " + " > ".join(res["ranking"]))

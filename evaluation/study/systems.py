@@ -123,9 +123,10 @@ def generate_folder_motion(folder: Path, item: Item, n_items: int) -> tuple[np.n
                      f"{folder / safe_name(item.id) / 'motion.npz'})")
 
 
-def produce(cfg: dict, specs: list[SystemSpec], items: list[Item], segments: list | None, corpus, fps: float,
+def produce(o, specs: list[SystemSpec], items: list[Item], segments: list | None, corpus, fps: float,
             seed: int) -> dict[str, list[np.ndarray]]:
-    """{system: [motion per item]} at `fps` (generate folders at another rate are resampled)."""
+    """{system: [motion per item]} at `fps` (generate folders at another rate are resampled); `o`: the
+    generator's inputs and settings (library_build.generate_stage.GeneratorOptions)."""
     names = [s.name for s in specs]
     out: dict[str, list[np.ndarray]] = {}
     generated = [n for n in names if n in GENERATED]
@@ -140,19 +141,19 @@ def produce(cfg: dict, specs: list[SystemSpec], items: list[Item], segments: lis
 
         if segments is not None:
             check_held_out(corpus, [s.id for s in segments], {
-                "libraries": ("libraries", cfg["libraries"]),
-                "classifier": ("classifier", cfg["classifier"] if {"ours", "ours_paper"} & set(generated) else None),
+                "libraries": ("libraries", o.libraries),
+                "classifier": ("classifier", o.classifier if {"ours", "ours_paper"} & set(generated) else None),
                 "word_selector": ("word_selector",
-                                  cfg["word_selector"] if {"ours", "ours_paper"} & set(generated) else None)})
-        if "robot" in generated and not cfg.get("robot_library") and default_robot_library() is None:
+                                  o.word_selector if {"ours", "ours_paper"} & set(generated) else None)})
+        if "robot" in generated and not o.robot_library and default_robot_library() is None:
             raise TgtError("study export: system robot needs robot_library=<gestureBot folder with tag_lab_word.txt> "
                            "(../shared/realdata/robot_library is absent)")
-        base = config_from(cfg)
+        base = config_from(o)
         configs = {"ours": base, "random": base, "robot": base,
                    "ours_paper": GeneratorConfig.preset_config("paper", fps=fps)}
         methods = tuple(sorted({{"ours_paper": "ours"}.get(s, s) for s in generated}))
-        gen = load_generator(cfg["libraries"], cfg["classifier"], cfg["word_selector"],
-                             robot_library=cfg.get("robot_library"), encoder=cfg.get("encoder"), device="cpu",
+        gen = load_generator(o.libraries, o.classifier, o.word_selector,
+                             robot_library=o.robot_library, encoder=o.encoder, device="cpu",
                              tts=None, config=base, methods=methods)
         for n in generated:
             out[n] = []

@@ -9,12 +9,14 @@ exactly as the corpus `tgt ingest source=bvh` makes of it.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from tgt_dataset import timeseries
 from tgt_dataset.errors import ArtifactExistsError, InputError, TgtError
+from tgt_dataset.params import Common, build_params
 from .keyframes import fill_gaps, naive_keyframes, total_keyframes
 from .laban import CANONICAL_JOINTS, JOINT_MAPS, KINECT_JOINTS, PLACE_LOW, UNKNOWN, labanotation_from_positions
 from .scores import FORMATS, Score, score_from_frames, write_score
@@ -173,28 +175,40 @@ def run_laban(input, output, algorithm: str = "total", segment=None, window: int
     return score, int(positions.shape[0])
 
 
+@dataclass(frozen=True, kw_only=True)
+class LabanOptions(Common):
+    """configs/laban.yaml."""
+
+    input: str
+    output: str
+    algorithm: str = "total"
+    segment: str | None = None
+    window: int = 31
+    sigma: float = 5.0
+    body_frame: str = "per_frame"
+    format: str = "laban_json"
+    include_first: bool = False
+    bvh_unit: str = "auto"
+    executor: str = "local"
+    ray_address: str | None = None
+
+
 def laban_command(cfg: dict) -> None:
     """Entry point of `tgt laban` (plain resolved config dict)."""
-    if str(cfg.get("segment")) == "all":  # every segment of a corpus, one video per task (corpus_scores.py)
+    o = build_params(LabanOptions, cfg, "laban")
+    if o.segment == "all":  # every segment of a corpus, one video per task (corpus_scores.py)
         from .corpus_scores import run_laban_corpus
 
         run_keys = ("executor", "ray_address", "workers")  # how it ran: not in _stage.json
-        table = run_laban_corpus(cfg["input"], cfg["output"], algorithm=cfg.get("algorithm", "total"),
-                                 window=int(cfg.get("window", 31)), sigma=float(cfg.get("sigma", 5.0)),
-                                 body_frame=cfg.get("body_frame", "per_frame"),
-                                 format=cfg.get("format", "laban_json"),
-                                 include_first=bool(cfg.get("include_first", False)),
-                                 overwrite=bool(cfg.get("overwrite", False)), workers=int(cfg.get("workers") or 1),
-                                 executor=str(cfg.get("executor") or "local"),
-                                 ray_address=cfg.get("ray_address") or None,
+        table = run_laban_corpus(o.input, o.output, algorithm=o.algorithm, window=o.window, sigma=o.sigma,
+                                 body_frame=o.body_frame, format=o.format, include_first=o.include_first,
+                                 overwrite=o.overwrite, workers=o.workers or 1, executor=o.executor,
+                                 ray_address=o.ray_address or None,
                                  config={k: v for k, v in cfg.items() if k not in run_keys})
-        print(f"wrote {cfg['output']}: {len(table)} scores, {int(table['keyframes'].sum())} keyframes over "
+        print(f"wrote {o.output}: {len(table)} scores, {int(table['keyframes'].sum())} keyframes over "
               f"{int(table['frames'].sum())} frames")
         return
-    score, n = run_laban(cfg["input"], cfg["output"], algorithm=cfg.get("algorithm", "total"),
-                         segment=cfg.get("segment"), window=cfg.get("window", 31), sigma=cfg.get("sigma", 5.0),
-                         body_frame=cfg.get("body_frame", "per_frame"), format=cfg.get("format", "laban_json"),
-                         overwrite=bool(cfg.get("overwrite", False)),
-                         include_first=bool(cfg.get("include_first", False)),
-                         bvh_unit=str(cfg.get("bvh_unit") or "auto"))
-    print(f"wrote {cfg['output']}: {len(score)} keyframes over {n} frames")
+    score, n = run_laban(o.input, o.output, algorithm=o.algorithm, segment=o.segment, window=o.window,
+                         sigma=o.sigma, body_frame=o.body_frame, format=o.format, overwrite=o.overwrite,
+                         include_first=o.include_first, bvh_unit=o.bvh_unit or "auto")
+    print(f"wrote {o.output}: {len(score)} keyframes over {n} frames")

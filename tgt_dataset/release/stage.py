@@ -2,22 +2,57 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import TgtError
+from ..params import Common, build_params
 from .build import build_release, verify_release
 
 ARTIFACT_KEYS = ("libraries", "classifier", "word_selector", "lifter", "fgd_ae")
+CITATION = """@inproceedings{teshima2022gesture,
+  title   = {Deep Gesture Generation for Social Robots Using Type-Specific Libraries},
+  author  = {Teshima, Hitoshi and Wake, Naoki and Thomas, Diego and Nakashima, Yuta and Kawasaki, Hiroshi and Ikeuchi, Katsushi},
+  year    = {2022},
+  booktitle = {IEEE/RSJ International Conference on Intelligent Robots and Systems (IROS)}
+}
+"""
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReleaseOptions(Common):
+    """configs/release.yaml (an artifact left empty or absent is not shipped)."""
+
+    version: str
+    corpus: str
+    out: str
+    libraries: str | None
+    classifier: str | None
+    word_selector: str | None
+    lifter: str | None
+    fgd_ae: str | None
+    name: str = "TED Gesture-Type"
+    license: str = "cc-by-nc-4.0"
+    notes: str | None = ""
+    citation: str = CITATION
+
+
+@dataclass(frozen=True, kw_only=True)
+class VerifyOptions(Common):
+    """configs/release_verify.yaml."""
+
+    path: str
 
 
 def release_command(cfg: dict) -> None:
-    corpus = Path(cfg["corpus"])
+    o = build_params(ReleaseOptions, cfg, "release")
+    corpus = Path(o.corpus)
     if not corpus.exists():
         raise TgtError(f"{corpus}: no annotated corpus to release (run `tgt demo` or `tgt annotate aggregate`, "
                        "or pass corpus=<dir>)")
-    artifacts = {k: Path(cfg[k]) if cfg.get(k) else None for k in ARTIFACT_KEYS}
-    target = build_release(str(cfg["version"]), corpus, cfg["out"], artifacts, name=cfg["name"],
-                           license=cfg["license"], citation=cfg["citation"], notes=cfg.get("notes") or "",
+    artifacts = {k: Path(getattr(o, k)) if getattr(o, k) else None for k in ARTIFACT_KEYS}
+    target = build_release(o.version, corpus, o.out, artifacts, name=o.name, license=o.license,
+                           citation=o.citation, notes=o.notes or "",
                            config={k: v for k, v in cfg.items() if k not in ("citation",)})
     import json
 
@@ -27,10 +62,11 @@ def release_command(cfg: dict) -> None:
 
 
 def verify_command(cfg: dict) -> None:
-    problems = verify_release(cfg["path"])
+    path = build_params(VerifyOptions, cfg, "release verify").path
+    problems = verify_release(path)
     for p in problems:
         print(p)
     if problems:
-        raise TgtError(f"{cfg['path']}: {len(problems)} problem(s): the release does not match its checksums")
-    n = sum(1 for line in (Path(cfg["path"]) / "checksums.sha256").read_text().splitlines() if line.strip())
-    print(f"ok: {n} files match checksums.sha256 in {cfg['path']}")
+        raise TgtError(f"{path}: {len(problems)} problem(s): the release does not match its checksums")
+    n = sum(1 for line in (Path(path) / "checksums.sha256").read_text().splitlines() if line.strip())
+    print(f"ok: {n} files match checksums.sha256 in {path}")
