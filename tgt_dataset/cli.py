@@ -135,16 +135,21 @@ def as_typed(override: str) -> str:
     return f"{key}='{escaped}'"
 
 
-def compose_config(config_name: str, overrides: list[str]) -> dict:
-    """Hydra compose -> plain dict (resolved; mandatory values checked)."""
-    from hydra import compose, initialize_config_dir
+def compose(config_name: str, overrides: list[str]):
+    """Hydra compose -> the OmegaConf config (interpolations not yet resolved)."""
+    from hydra import compose as hydra_compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
-    from omegaconf import OmegaConf
 
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
-        cfg = compose(config_name=config_name, overrides=overrides)
-    return OmegaConf.to_container(cfg, resolve=True, throw_on_missing=True)
+        return hydra_compose(config_name=config_name, overrides=overrides)
+
+
+def compose_config(config_name: str, overrides: list[str]) -> dict:
+    """Hydra compose -> plain dict (resolved; mandatory values checked)."""
+    from omegaconf import OmegaConf
+
+    return OmegaConf.to_container(compose(config_name, overrides), resolve=True, throw_on_missing=True)
 
 
 def run(argv: list[str]) -> int:
@@ -154,12 +159,8 @@ def run(argv: list[str]) -> int:
     command, overrides, print_cfg, show_help = split_argv(argv)
     handler, config_name, help_line, _ = COMMANDS[command]
     if show_help or print_cfg:
-        from hydra import compose, initialize_config_dir
-        from hydra.core.global_hydra import GlobalHydra
         from omegaconf import OmegaConf
-        GlobalHydra.instance().clear()
-        with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
-            cfg = compose(config_name=config_name, overrides=overrides)
+        cfg = compose(config_name, overrides)
         if show_help:
             print(f"tgt {command}: {help_line}\n\noptions (key: default):")
         print(OmegaConf.to_yaml(cfg, resolve=not show_help), end="")
