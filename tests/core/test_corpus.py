@@ -2,55 +2,54 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from tgt_dataset.artifacts import artifact_writer
-from tgt_dataset.corpus import CorpusData, read_corpus, write_corpus
+from tgt_dataset.corpus import read_corpus
 from tgt_dataset.errors import InputError, TgtError
-from tgt_dataset.records import GestureAnnotation, PoseSequence, Segment, WordTiming
+from tgt_dataset.records import PoseSequence
+from tgt_dataset.testing import tiny_corpus, tiny_corpus_data, write_corpus_artifact
 from tgt_dataset.validate import validate_artifact
 
 
-def make_corpus(path, n_frames=50):
-    words = (WordTiming("hello", 0.1, 0.5), WordTiming("big", 0.6, 1.0), WordTiming("world", 1.1, 1.8))
-    seg = Segment(id="v1_0", video="v1", speaker="s1", start=0.0, end=2.0, words=words, split="train")
-    pos = np.random.default_rng(0).normal(size=(n_frames, 13, 3)).astype(np.float32)
-    pos[3, 2] = np.nan
-    seq = PoseSequence(pos, fps=25, skeleton="canonical", space="root_rel_m",
-                       confidence=np.ones((n_frames, 13), np.float32))
-    g = GestureAnnotation(segment="v1_0", start=0.5, end=1.2, type="Imagistic", words=("big",), id="v1_0_0",
-                          concept="big", source="ground_truth")
-    with artifact_writer(path, "test") as w:
-        write_corpus(w, CorpusData(segments=[seg], poses={"v1_0": {"3d": seq}}, gestures=[g]))
-    return pos
+def _fields(g):
+    return g.id, g.segment, g.start, g.end, g.type, g.words, g.concept, g.source  # agreement NaN != NaN
 
 
 def test_corpus_roundtrip(tmp_path):
-    pos = make_corpus(tmp_path / "c")
+    """What the writer was given is what the reader gives back: segments, words, gestures, both streams (the
+    frames with a missing wrist NaN in 3D, confidence 0 in 2D)."""
+    data = tiny_corpus_data(videos=2, streams=("3d", "2d"), missing_every=4)
+    write_corpus_artifact(tmp_path / "c", data)
     c = read_corpus(tmp_path / "c")
-    assert c.segment_ids == ["v1_0"]
-    seg = c.segment("v1_0")
-    assert [w.text for w in seg.words] == ["hello", "big", "world"] and seg.text == "hello big world"
-    p = c.pose("v1_0", "3d")
-    np.testing.assert_array_equal(p.positions, pos)
-    assert p.fps == 25 and p.skeleton == "canonical" and p.space == "root_rel_m"
-    assert np.isnan(p.positions[3, 2]).all()
-    (g,) = c.gestures()
-    assert g.type == "Imagistic" and g.words == ("big",) and g.concept == "big"
+    assert c.segment_ids == [s.id for s in data.segments]
+    for want in data.segments:
+        seg = c.segment(want.id)
+        assert seg == want and seg.text == " ".join(w.text for w in want.words)
+        for stream, sent in data.poses[want.id].items():
+            p = c.pose(want.id, stream)
+            np.testing.assert_array_equal(p.positions, sent.positions)  # NaN where they were NaN
+            assert (p.fps, p.skeleton, p.space, p.start) == (sent.fps, sent.skeleton, sent.space, sent.start)
+            if sent.confidence is None:
+                assert p.confidence is None
+            else:
+                np.testing.assert_array_equal(p.confidence, sent.confidence)
+        assert np.isnan(c.pose(want.id, "3d").positions[::4, 7]).all()
+        assert (c.pose(want.id, "2d").confidence[::4, 7] == 0).all()
+    assert [_fields(g) for g in c.gestures()] == [_fields(g) for g in data.gestures]
+    assert {g.type for g in c.gestures()} == {"Beat", "Imagistic", "No-Gesture"}
+    assert all(g.words for g in c.gestures() if g.type == "Imagistic")
     assert validate_artifact(tmp_path / "c") == []
-    data = c.load()
-    assert data.segments[0] == seg
+    assert c.load().segments == data.segments
 
 
 def test_missing_stream_and_segment_errors(tmp_path):
-    make_corpus(tmp_path / "c")
-    c = read_corpus(tmp_path / "c")
+    c = read_corpus(tiny_corpus(tmp_path / "c", videos=1))  # 3D only
     with pytest.raises(InputError, match="no pose stream '2d'"):
-        c.pose("v1_0", "2d")
+        c.pose(c.segment_ids[0], "2d")
     with pytest.raises(TgtError, match="no segment 'nope'"):
         c.segment("nope")
 
 
 def test_reader_names_file_and_record_on_broken_tables(tmp_path):
-    make_corpus(tmp_path / "c")
+    tiny_corpus(tmp_path / "c", videos=1)
     g = pd.read_parquet(tmp_path / "c" / "gestures.parquet")
     g.loc[0, "type"] = "Deictic"
     g.to_parquet(tmp_path / "c" / "gestures.parquet")
@@ -59,8 +58,8 @@ def test_reader_names_file_and_record_on_broken_tables(tmp_path):
 
 
 def test_validate_reports_changed_and_missing_files(tmp_path):
-    make_corpus(tmp_path / "c")
-    (tmp_path / "c" / "poses" / "v1_0.npz").write_bytes(b"garbage")
+    tiny_corpus(tmp_path / "c", videos=1)
+    (tmp_path / "c" / "poses" / "talk0_0.npz").write_bytes(b"garbage")
     problems = validate_artifact(tmp_path / "c")
     assert any("checksum differs" in p for p in problems)
     assert any("not a readable npz" in p for p in problems)

@@ -212,7 +212,7 @@ READERS = {
     # the corpus artifact: one of its files is replaced by the hostile content
     "corpus_table": ("segments.parquet", None, _corpus_reader),
     "corpus_stage": ("_stage.json", None, _corpus_reader),
-    "corpus_poses": ("poses/s1.npz", None, _corpus_reader),
+    "corpus_poses": ("poses/talk0_0.npz", None, _corpus_reader),
 }
 # content whose start is right for the format (oversized: the rest of the file is sparse NUL bytes)
 HEADS = {"openpose_file": b'{"people": [', "openpose_folder": b'{"people": [', "gentle": b'{"words": [',
@@ -305,15 +305,9 @@ def _content(reader: str, kind: str) -> bytes | None:
 
 # -- the corpus artifact the corpus readers start from ------------------------------------------------------
 def make_corpus(folder: Path) -> Path:
-    from tgt_dataset.artifacts import artifact_writer
-    from tgt_dataset.corpus import CorpusData, write_corpus
-    from tgt_dataset.records import PoseSequence, Segment, WordTiming
+    from tgt_dataset.testing import tiny_corpus
 
-    seg = Segment("s1", "v1", "spk", 0.0, 1.0, (WordTiming("hello", 0.1, 0.5),), "train")
-    pose = PoseSequence(np.zeros((25, 13, 3), np.float32), 25.0, "canonical", "root_rel_m")
-    with artifact_writer(folder, "ingest") as w:
-        write_corpus(w, CorpusData([seg], {"s1": {"3d": pose}}, []))
-    return folder
+    return tiny_corpus(folder, videos=1, stage="ingest")  # one segment, talk0_0, with a 3D stream
 
 
 def place(tmp: Path, reader: str, content: bytes | None = None, size: int | None = None) -> Path:

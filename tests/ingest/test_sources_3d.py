@@ -69,6 +69,7 @@ def test_kinect_bad_row_names_file_and_row(tmp_path):
 def test_real_kinect_captures(real):
     files = sorted((real / "kinect_laban" / "captures").glob("*.csv"))
     expect = {"Ges01_wavehand": 154, "Ges02_balancinghands": 161, "Ges03_drawlines": 213}
+    assert [f.stem for f in files] == list(expect)
     for f in files:
         (clip,) = kinect_source.load_clips(kinect_source.list_jobs(f, IngestParams("kinect"))[0], IngestParams("kinect"))
         rec = clip.stats["recorded_frames"]

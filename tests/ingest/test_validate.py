@@ -3,18 +3,24 @@
 import subprocess
 import sys
 
+from dataclasses import replace
+
 import numpy as np
 
-from tgt_dataset.artifacts import artifact_writer
-from tgt_dataset.corpus import CorpusData, write_corpus
-from tgt_dataset.records import PoseSequence, Segment, WordTiming
+from tgt_dataset.records import PoseSequence, WordTiming
+from tgt_dataset.testing import tiny_corpus_data, with_streams, write_corpus_artifact
 from tgt_dataset.validate import validate_artifact
 
 
-def _corpus(path, seq, words=(), fps=None):
-    seg = Segment(id="s", video="v", speaker="p", start=0.0, end=seq.n_frames / seq.fps, words=tuple(words))
-    with artifact_writer(path, "test") as w:
-        write_corpus(w, CorpusData(segments=[seg], poses={"s": {"2d": seq}}, fps={"s": fps} if fps else {}))
+def _corpus(path, seq, words=None, fps=None):
+    """A one-segment tiny corpus whose only stream is the 2D `seq` (and whose words are `words`, its declared
+    pose rate `fps`, where given)."""
+    data = with_streams(tiny_corpus_data(videos=1, streams=()), {"2d": seq})
+    if words is not None:
+        data.segments[0] = replace(data.segments[0], words=tuple(words))
+    if fps:
+        data.fps[data.segments[0].id] = fps
+    write_corpus_artifact(path, data)
 
 
 def test_zeros_unknown_skeleton_confidence_order_and_fps(tmp_path):
