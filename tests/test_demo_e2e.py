@@ -61,11 +61,7 @@ def test_generated_motion_follows_the_plan(demo):
     plan = json.loads((out / "plan.json").read_text())
     m = np.load(out / "motion.npz")
     pos, fps = m["positions"], float(m["fps"])
-    # beats: every motion keyframe lands on its audio keyframe
-    for span in plan["spans"]:
-        if span.get("library") == "beat":
-            assert span["motion_keyframes"] == span["audio_keyframes"][: len(span["motion_keyframes"])] or \
-                set(span["motion_keyframes"]) <= set(span["audio_keyframes"])
+    # (beats landing on audio keyframes: tests/generate, where the plan surely has beats; the demo's often has none)
     # spans tile the speech in order
     ends = [(s["start_frame"], s["end_frame"]) for s in plan["spans"]]
     assert ends[0][0] == 0 and all(a[1] == b[0] for a, b in zip(ends, ends[1:]))

@@ -8,6 +8,7 @@ from library_build.generate import (GeneratorConfig, hermite_merge, motion_energ
 from tgt_dataset.motion.warp import merge_gestures
 from tgt_dataset.records import WordTiming
 from tgt_dataset.errors import TgtError
+from tgt_dataset.testing.audio import SR, tone_bursts
 
 
 def timed(text, pause_after=(), pause=1.5, step=0.4):
@@ -88,3 +89,16 @@ def test_random_and_default_share_the_speech_length(generator):
     assert np.isfinite(ours.positions).all() and np.isfinite(rnd.positions).all()
     again = generator.generate(speech=speech, seed=1)
     np.testing.assert_array_equal(again.positions, ours.positions)
+
+
+def test_beats_land_their_motion_keyframes_on_the_audio_keyframes(generator):
+    """Recorded speech with a burst on each word, all of them Beat words: every beat span has motion keyframes,
+    and each lands on an audio keyframe of its span."""
+    words = timed("we really never ever did it very much", step=0.4)
+    audio = tone_bursts([0.5 * (w.start + w.end) for w in words], dur=words[-1].end + 0.3, sr=SR)
+    m = generator.generate(speech=generator.speak(audio=audio, sample_rate=SR, words=words))
+    beats = [p for p in m.plan if p.get("library") == "beat"]
+    assert beats and sum(len(p["motion_keyframes"]) for p in beats) >= 3
+    for p in beats:
+        assert p["motion_keyframes"] and set(p["motion_keyframes"]) <= set(p["audio_keyframes"])
+        assert all(p["start_frame"] <= k < p["end_frame"] for k in p["audio_keyframes"])

@@ -8,33 +8,21 @@ import soundfile as sf
 from tgt_dataset.errors import TgtError
 from tgt_dataset.speech import espeak
 from tgt_dataset.speech.keyframes import audio_keyframes, intensity_envelope
+from tgt_dataset.testing.audio import SR, tone_bursts
 
-SR = 16000
 REALDATA = Path(__file__).resolve().parents[2].parent / "shared" / "realdata"
 ARCTIC = REALDATA / "speech" / "arctic_a0007.wav"
 
 
-def bursts(centres, dur=4.0, width=0.2, amp=0.3, seed=0):
-    """Hann-shaped 220 Hz tone bursts centred at `centres` (s) over faint noise."""
-    rng = np.random.default_rng(seed)
-    t = np.arange(int(dur * SR)) / SR
-    x = 1e-5 * rng.standard_normal(len(t))  # ~0 dB: below the 20 dB gate, like a quiet room
-    n = int(width * SR)
-    for c in centres:
-        i = int((c - width / 2) * SR)
-        x[i:i + n] += amp * np.hanning(n) * np.sin(2 * np.pi * 220 * t[i:i + n])
-    return x.astype(np.float32)
-
-
 def test_five_bursts_give_five_keyframes_at_their_centres():
     centres = [0.4, 1.0, 1.6, 2.3, 3.0]
-    kf, env = audio_keyframes(bursts(centres), SR, fps=25)
+    kf, env = audio_keyframes(tone_bursts(centres), SR, fps=25)
     assert len(kf) == 5
     assert np.abs(kf - np.round(np.array(centres) * 25)).max() <= 1, kf
 
 
 def test_trailing_silence_is_cut():
-    kf, env = audio_keyframes(bursts([0.5, 1.0], dur=4.0), SR)
+    kf, env = audio_keyframes(tone_bursts([0.5, 1.0], dur=4.0), SR)
     # the last burst ends at 1.1 s (frame 27); the doubly smoothed tail reaches ~8 frames further, not to 4 s
     assert 28 <= len(env) <= 40 and len(kf) == 2
 
@@ -50,13 +38,13 @@ def test_envelope_is_log_of_praat_db():
 def test_digital_silence_is_zero_not_nan():
     kf, env = audio_keyframes(np.zeros(SR, np.float32), SR)
     assert kf.size == 0 and env.size == 0
-    x = bursts([0.5], dur=1.0)
+    x = tone_bursts([0.5], dur=1.0)
     x[SR // 2 + 2000:] = 0.0  # Praat reports -300 dB here
     assert np.isfinite(intensity_envelope(x, SR)).all()
 
 
 def test_int16_input_is_scaled():
-    x = bursts([0.5, 1.5], dur=2.0)
+    x = tone_bursts([0.5, 1.5], dur=2.0)
     a = audio_keyframes(x, SR)[0]
     b = audio_keyframes((x * 32768).astype(np.int16), SR)[0]
     assert a.tolist() == b.tolist()

@@ -7,6 +7,7 @@ import pytest
 
 from tgt_dataset.skeletons import CANONICAL, CANONICAL_BONES
 from tgt_dataset.synth.config import make_config
+from tgt_dataset.synth.forms import FORMS
 from tgt_dataset.synth.lexicon import SYNONYM_TO_CONCEPT
 from tgt_dataset.synth.motion import ELBOW_MIN_DEG
 from tgt_dataset.synth.realism import real_phase_ranges
@@ -152,5 +153,10 @@ def test_imagistic_forms_differ_by_concept(talks):
                 a, b = int(s0 * t.fps), int(s1 * t.fps) + 1
                 d = P[b - 1, J("l_wrist")] - P[b - 1, J("r_wrist")]
                 paths.setdefault(g.concept, []).append(np.linalg.norm(d))
-    if "big" in paths and "small" in paths:
-        assert np.median(paths["big"]) > np.median(paths["small"]) + 0.25
+    # the forms that end with the hands wide apart (big, grow, apart, ...) against those that end with them
+    # close together (small, shrink, together, ...): each kind is in these talks
+    end_out = {c: FORMS[c].path[-1][0] for c in paths}
+    wide = [d for c, ds in paths.items() if end_out[c] >= 0.3 for d in ds]
+    close = [d for c, ds in paths.items() if end_out[c] <= 0.1 for d in ds]
+    assert len(wide) >= 5 and len(close) >= 5, paths
+    assert np.median(wide) > np.median(close) + 0.25

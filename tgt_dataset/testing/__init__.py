@@ -5,7 +5,8 @@ imports them; tests and benchmarks do.
 - dummies: tiny_corpus (an artifact), tiny_corpus_data (its contents), with_streams, write_corpus_artifact,
   tiny_words and the words that decide a gesture's type;
 - poses: typed gestures (pose_arms and the per-type motions), smooth gesturing (gesture_motion), body25_view;
-- models: hash_embed (a context-free word embedder), tiny_lifter (a small lifter trained in seconds).
+- models: hash_embed (a context-free word embedder), tiny_lifter (a small lifter trained in seconds);
+- audio: tone_bursts (speech-like bursts at known times, so their audio keyframes are known).
 """
 
 from .dummies import (CONCEPT_WORDS, LIBRARY_CORPUS, tiny_corpus, tiny_corpus_data, tiny_words, with_streams,
