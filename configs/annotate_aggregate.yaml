@@ -2,9 +2,9 @@ defaults:
   - common
   - _self_
 # Gesture batches (the default): judgements + corpus -> annotated corpus artifact
-annotations: ${work}/annotations  # the `tgt annotate import` artifact
-corpus: ${work}/corpus3d          # the corpus the clips came from (word times, frame counts, 3D for the pickle)
-out: ${work}/annotated            # annotated corpus artifact (or, with results=, the labels CSV)
+annotations: ${ws:annotations}    # the `tgt annotate import` artifact
+corpus: ${ws:lifted}              # the corpus the clips came from (word times, frame counts, 3D for the pickle)
+out: ${ws:annotated}              # annotated corpus artifact (or, with results=, the labels CSV)
 method: dawid_skene               # dawid_skene | majority | one_coin
 include_filtered: false           # also use judgements the import filtered
 keep_gestures: false              # keep the corpus's other gestures (e.g. ground_truth) beside the crowd ones

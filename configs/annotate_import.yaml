@@ -1,8 +1,8 @@
 defaults:
   - common
   - _self_
-results: ${work}/synth/mturk/batch_results.csv  # an MTurk batch results CSV (any MTurk batch imports)
-out: ${work}/annotations          # artifact: judgements.parquet, workers.parquet, report.md
+results: ${ws:synth}/mturk/batch_results.csv    # an MTurk batch results CSV (any MTurk batch imports)
+out: ${ws:annotations}            # artifact: judgements.parquet, workers.parquet, report.md
 attention_gold: auto              # attention answers: a JSON path | auto (beside results, or ../truth/) | none
 answer_field: annotation          # the HIT's answer column without the `Answer.` prefix
 filters:

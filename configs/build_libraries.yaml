@@ -1,8 +1,8 @@
 defaults:
   - common
   - _self_
-corpus: ${work}/annotated   # annotated 3D corpus artifact (a `tgt synth` output folder works too: its corpus/)
-out: ${work}/libraries      # written atomically: manifest.json, report.md, imagistic/, beat/, no_gesture/
+corpus: ${ws:annotated}     # annotated 3D corpus artifact (a `tgt synth` output folder works too: its corpus/)
+out: ${ws:libraries}        # written atomically: manifest.json, report.md, imagistic/, beat/, no_gesture/
 split: auto                 # segments used: auto (train when the corpus has splits, else all) | train | val | test | all
 library: all                # all | imagistic | beat | no_gesture (or a comma list): which libraries to build
 stream: 3d                  # pose stream the gestures are cut from (canonical skeleton, root_rel_m, 3D)

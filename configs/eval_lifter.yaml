@@ -4,8 +4,8 @@ defaults:
 # tgt eval lifter: project 3D motion through held-out virtual cameras, lift it back, print MPJPE and P-MPJPE
 # (mm, per joint and mean) beside a constant mean pose and "2D + mean depth", MPJVE (mm/frame) and lifted/true
 # jerk and acceleration. Last line: MPJPE <mm> P-MPJPE <mm> MPJVE <mm/frame> jerk_ratio <x>
-lifter: ${work}/models/lifter  # a folder written by `tgt train lifter`
-input: ${work}/synth/corpus    # a corpus artifact (its `stream`) or a 3D file: .bvh, .csv (Kinect v2),
+lifter: ${ws:lifter}           # a folder written by `tgt train lifter`
+input: ${ws:synth}/corpus      # a corpus artifact (its `stream`) or a 3D file: .bvh, .csv (Kinect v2),
                                # .npz (Human3.6M); a list [a,b] scores them together
 stream: 3d                     # pose stream of a corpus input
 camera_seed: 20240             # held-out cameras: drawn from this seed, not the training one

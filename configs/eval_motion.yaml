@@ -1,8 +1,8 @@
 defaults:
   - common
   - _self_
-corpus: ${work}/heldout/corpus           # ground-truth 3D of clips no model saw (`tgt demo` makes it: another seed)
-audio_dir: ${work}/heldout/audio         # the clips' own speech: <video>.wav, cut to each clip
+corpus: ${ws:heldout}/corpus             # ground-truth 3D of clips no model saw (`tgt demo` makes it: another seed)
+audio_dir: ${ws:heldout}/audio           # the clips' own speech: <video>.wav, cut to each clip
 split: all                               # test | val | train | all (every segment of `corpus`)
 max_segments: 0                          # 0: every segment of the split (20 clips gave ratios 10-20 % off the 48-clip ones)
 systems: [ground_truth, noise_floor, ours, ours_paper, random, robot]
@@ -22,11 +22,11 @@ no_gesture: null
 beat_shorten: null
 beat_max_speedup: null
 conditions: [text, speech]               # text: held-out text through the TTS; speech: the clips' own speech
-libraries: ${work}/libraries
-classifier: ${work}/models/classifier
-word_selector: ${work}/models/word_selector
+libraries: ${ws:libraries}
+classifier: ${ws:classifier}
+word_selector: ${ws:word_selector}
 robot_library: null                      # null: ../shared/realdata/robot_library when present
 encoder: null
-fgd_ae: ${work}/models/fgd_ae            # from `tgt train fgd-ae` (its provenance is recorded with every FGD figure)
+fgd_ae: ${ws:fgd_ae}                     # from `tgt train fgd-ae` (its provenance is recorded with every FGD figure)
 fps: 25
-out: ${work}/eval
+out: ${ws:eval}

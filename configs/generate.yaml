@@ -5,13 +5,13 @@ text: null                               # what the robot says (synthesised with
 audio: null                              # or real speech: a WAV ...
 words: null                              # ... with its word timings (Gentle JSON, TextGrid, Google STT, tgt JSON)
 method: ours                             # ours | random | robot (the paper's baselines)
-libraries: ${work}/libraries             # from `tgt build-libraries`
-classifier: ${work}/models/classifier    # from `tgt train classifier`
-word_selector: ${work}/models/word_selector
+libraries: ${ws:libraries}               # from `tgt build-libraries`
+classifier: ${ws:classifier}             # from `tgt train classifier`
+word_selector: ${ws:word_selector}
 robot_library: null                      # gestureBot folder (tag_lab_word.txt + labanotation_library/); null: ../shared/realdata/robot_library
 encoder: null                            # text encoder for the robot baseline and imagistic queries (null: packaged MiniLM)
 tts: espeak
-out: ${work}/generated/latest            # output folder (refuses to overwrite unless overwrite=true)
+out: ${ws:generated}/latest              # output folder (refuses to overwrite unless overwrite=true)
 fps: 25
 preset: default                          # default (docs/decisions/generator.md) | paper (the authors' generator:
                                          #   5-word window, random member of the matched cluster, 7-frame linear blend)

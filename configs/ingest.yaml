@@ -4,7 +4,7 @@ defaults:
 # tgt ingest source=<adapter> input=<path> out=<dir>  (docs/ingest.md)
 source: ???             # openpose | yoon | ted_gesture_type | kinect | bvh | h36m | gentle | textgrid | google_stt | synth
 input: ???              # the file or folder to read (openpose: a folder of frame JSONs, or a folder of such folders)
-out: ${work}/corpus     # the corpus artifact to write
+out: ${ws:corpus}       # the corpus artifact to write
 words: null             # pose sources: a word-timing file, or a folder of <video>.<json|TextGrid> (segments follow the words)
 audio: null             # an audio file, or a folder of <video>.<wav|mp3|flac|ogg>; copied into the corpus (audio/)
 words_format: auto      # auto | gentle | textgrid | google_stt | yoon | project (for words=)

@@ -3,9 +3,9 @@ defaults:
   - _self_
 # tgt lift: a corpus's detector 2D -> a corpus with lifted 3D ("3d", canonical, root_rel_m), report.parquet
 # and kinect/<segment>.csv for LabanEditor.
-corpus: ${work}/corpus         # corpus artifact with a 2D stream (openpose_body25, openpose_coco18, yoon_8, canonical)
-lifter: ${work}/models/lifter  # a folder written by `tgt train lifter`
-out: ${work}/corpus3d          # the lifted corpus: an overlay holding the new "3d" (the input's own "3d" reads as "3d_input")
+corpus: ${ws:corpus}           # corpus artifact with a 2D stream (openpose_body25, openpose_coco18, yoon_8, canonical)
+lifter: ${ws:lifter}           # a folder written by `tgt train lifter`
+out: ${ws:lifted}              # the lifted corpus: an overlay holding the new "3d" (the input's own "3d" reads as "3d_input")
 stream: 2d                     # the 2D pose stream to lift
 kinect: true                   # also write kinect/<segment>.csv (Kinect v2 joint CSV, ms timestamps)
 kinect_depth_m: 2.5            # where the pelvis sits in front of the virtual Kinect, metres

@@ -1,7 +1,7 @@
 defaults:
   - common
   - _self_
-model: ${work}/models/classifier   # a classifier folder written by `tgt train classifier`
+model: ${ws:classifier}            # a classifier folder written by `tgt train classifier`
 word_selector: auto                # auto: ${work}/models/word_selector when it exists; null: no selector scores; or a folder
 text: ???                          # the text to label (mandatory), e.g. text="It was a huge round ball"
 window: null                       # null: the model's smoothing window; 1 turns smoothing off

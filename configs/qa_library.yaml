@@ -1,8 +1,8 @@
 defaults:
   - common
   - _self_
-library: ${work}/libraries   # a `tgt build-libraries` output folder
-out: ${work}/qa/library.rrd  # the rerun recording written (open with `rerun <out>`)
+library: ${ws:libraries}     # a `tgt build-libraries` output folder
+out: ${ws:qa}/library.rrd    # the rerun recording written (open with `rerun <out>`)
 which: all                   # all | imagistic | beat | no_gesture (or a comma list)
 clusters: 12                 # imagistic: the largest clusters shown, side by side
 per_cluster: 3               # imagistic: members shown per cluster (the medoid first)

@@ -2,13 +2,13 @@ defaults:
   - common
   - _self_
 version: ???                            # X.Y.Z; an existing version is never overwritten
-corpus: ${work}/annotated               # the annotated 3D corpus (the dataset itself)
-out: ${work}/releases                   # releases land in <out>/<version>/
-libraries: ${work}/libraries            # artifacts shipped with the release when they exist
-classifier: ${work}/models/classifier
-word_selector: ${work}/models/word_selector
-lifter: ${work}/models/lifter
-fgd_ae: ${work}/models/fgd_ae
+corpus: ${ws:annotated}                 # the annotated 3D corpus (the dataset itself)
+out: ${ws:releases}                     # releases land in <out>/<version>/
+libraries: ${ws:libraries}              # artifacts shipped with the release when they exist
+classifier: ${ws:classifier}
+word_selector: ${ws:word_selector}
+lifter: ${ws:lifter}
+fgd_ae: ${ws:fgd_ae}
 name: TED Gesture-Type
 license: cc-by-nc-4.0
 notes: ""

@@ -1,7 +1,7 @@
 defaults:
   - common
   - _self_
-study: ${work}/study                     # the `tgt study export` folder
+study: ${ws:study}                       # the `tgt study export` folder
 imported: ${study}/imported              # the `tgt study import` artifact
 alpha: 0.05                              # family-wise error rate (Holm-Bonferroni over all pairs of systems)
 bootstrap: 2000                          # resamples of the median's confidence interval

@@ -12,8 +12,8 @@ pairs: null                              # pairwise: the pairs compared, e.g. [[
                                          #   (null: every pair of systems)
 segments: 8                              # held-out segments studied (seeded choice among those with 3D and speech)
 texts: null                              # or a list of texts (spoken by the TTS; no ground_truth then)
-corpus: ${work}/heldout/corpus           # held-out corpus: its 3D is the ground truth (`tgt demo` makes this one)
-audio_dir: ${work}/heldout/audio         # the segments' own speech: <video>.wav
+corpus: ${ws:heldout}/corpus             # held-out corpus: its 3D is the ground truth (`tgt demo` makes this one)
+audio_dir: ${ws:heldout}/audio           # the segments' own speech: <video>.wav
 split: all                               # segments of this split (test | val | train | all)
 sessions: 10                             # HITs: each shows every page, pages and stimuli in its own random order
 attention:
@@ -25,9 +25,9 @@ audio: true                              # stimuli carry the speech (the paper p
                                          #   the mismatched-speech check needs the speech)
 size: 320                                # stimulus videos are size x size pixels
 media_base_url: ""                       # URL prefix where media/ will be uploaded ("": relative paths)
-libraries: ${work}/libraries             # the generator's inputs (as in `tgt eval motion`)
-classifier: ${work}/models/classifier
-word_selector: ${work}/models/word_selector
+libraries: ${ws:libraries}               # the generator's inputs (as in `tgt eval motion`)
+classifier: ${ws:classifier}
+word_selector: ${ws:word_selector}
 robot_library: null                      # null: ../shared/realdata/robot_library when present
 encoder: null
 tts: espeak                              # for texts=
@@ -39,4 +39,4 @@ window: null
 sample: null
 rest_pause_s: null
 fps: 25
-out: ${work}/study                       # the study folder (hit.html, input.csv, media/, preview/, private/)
+out: ${ws:study}                         # the study folder (hit.html, input.csv, media/, preview/, private/)

@@ -1,7 +1,7 @@
 defaults:
   - common
   - _self_
-study: ${work}/study                     # the `tgt study export` folder (its private/key.json)
+study: ${ws:study}                       # the `tgt study export` folder (its private/key.json)
 results: ${study}/results.csv            # the MTurk batch results CSV
 out: ${study}/imported                   # artifact: ratings.parquet, checks.parquet, workers.parquet, report.md
 filters:                                 # the worker filters of `tgt annotate import` (annotation/workers.py)

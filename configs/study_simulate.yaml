@@ -1,7 +1,7 @@
 defaults:
   - common
   - _self_
-study: ${work}/study                     # a `tgt study export` folder (its private/key.json and input.csv)
+study: ${ws:study}                       # a `tgt study export` folder (its private/key.json and input.csv)
 truth: ???                               # true mean rating per system (0-100), e.g. "truth={ground_truth: 70, ours: 55}"
 raters: 40                               # simulated workers; rater r answers session r mod sessions
 bias_sd: 8.0                             # a rater's own offset

@@ -3,7 +3,7 @@ defaults:
   - _self_
 # tgt synth: the embedded synthetic TED-like corpus (docs/synth.md). `seed`, `workers`, `overwrite` come from
 # common. The output's bytes depend only on the keys below and the seed (not on `workers`).
-out: ${work}/synth          # output folder (raw files + corpus/ artifact); refused if it exists unless overwrite=true
+out: ${ws:synth}            # output folder (raw files + corpus/ artifact); refused if it exists unless overwrite=true
 talks: 3                    # number of talks (videos); TED scale is 1766
 clips_per_talk: 6           # clips (segments) per talk; Yoon's TED has about 20 per talk of ~10 s
 sentences_per_clip: [2, 4]  # sentences per clip, inclusive range

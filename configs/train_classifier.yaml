@@ -1,8 +1,8 @@
 defaults:
   - common
   - _self_
-corpus: ${work}/annotated        # annotated corpus artifact (a `tgt synth` output folder works too: its corpus/)
-out: ${work}/models/classifier   # the model folder written (Hugging Face format, metrics, pictures)
+corpus: ${ws:annotated}          # annotated corpus artifact (a `tgt synth` output folder works too: its corpus/)
+out: ${ws:classifier}            # the model folder written (Hugging Face format, metrics, pictures)
 encoder: null                    # null: the packaged all-MiniLM-L6-v2; a local BERT folder (e.g. bert-base-uncased); tiny: small random BERT (tests)
 mode: frozen                     # frozen: encode once, cache word features, train the head (CPU); finetune: the whole encoder (GPU)
 epochs: null                     # null: 15 (frozen) or 3 (finetune)

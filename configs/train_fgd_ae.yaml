@@ -1,9 +1,9 @@
 defaults:
   - common
   - _self_
-corpus: ${work}/annotated               # 3D corpus whose motion the autoencoder learns (stream 3d)
+corpus: ${ws:annotated}                 # 3D corpus whose motion the autoencoder learns (stream 3d)
 stream: 3d
-out: ${work}/models/fgd_ae
+out: ${ws:fgd_ae}
 window: 32                              # frames per window (multiple of 4)
 stride: 8
 latent: 32

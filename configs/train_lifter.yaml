@@ -3,8 +3,8 @@ defaults:
   - _self_
 # tgt train lifter: learn 2D -> 3D from 3D motion seen through random TED-like virtual cameras.
 data:                 # 3D corpus artifacts to train on (their `stream`), e.g. data=[dirA,dirB]
-  - ${work}/synth/corpus
-out: ${work}/models/lifter   # the lifter folder: model.pt, lifter.json, loss.png, history.json, _stage.json
+  - ${ws:synth}/corpus
+out: ${ws:lifter}            # the lifter folder: model.pt, lifter.json, loss.png, history.json, _stage.json
 stream: 3d            # pose stream holding the 3D motion (any skeleton mappable to canonical)
 split_by: speaker     # speaker | video | segment: validation holds out whole speakers (or videos / segments)
 val_fraction: 0.2     # share of the speakers (videos, segments) held out for validation and early stopping

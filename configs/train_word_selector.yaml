@@ -1,8 +1,8 @@
 defaults:
   - common
   - _self_
-corpus: ${work}/annotated          # annotated corpus artifact (a `tgt synth` output folder works too: its corpus/)
-out: ${work}/models/word_selector  # the model folder written (Hugging Face format, metrics, curves)
+corpus: ${ws:annotated}            # annotated corpus artifact (a `tgt synth` output folder works too: its corpus/)
+out: ${ws:word_selector}           # the model folder written (Hugging Face format, metrics, curves)
 encoder: null                      # null: the packaged all-MiniLM-L6-v2; a local BERT folder; tiny: small random BERT (tests)
 mode: frozen                       # frozen: cached features, train the head (CPU); finetune: whole encoder, per-token BCE (GPU)
 epochs: null                       # null: 15 (frozen) or 3 (finetune)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from .errors import TgtError
 from .interrupts import Terminated, handle_sigterm, ignore_signals
+from .workspace import LAYOUT, work_dir
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
 
@@ -111,6 +112,11 @@ def split_argv(argv: list[str]) -> tuple[str, list[str], bool, bool]:
     return command, overrides, print_cfg, show_help
 
 
+def workspace_defaults_shown(text: str) -> str:
+    """--help shows a workspace default as the folder it is, `${work}/corpus3d`, not as `${ws:lifted}`."""
+    return re.sub(r"\$\{ws:(\w+)\}", lambda m: "${work}/" + LAYOUT[m[1]], text)
+
+
 def _parses_as_one_value(override: str) -> bool:
     from hydra.core.override_parser.overrides_parser import OverridesParser
     try:
@@ -135,11 +141,18 @@ def as_typed(override: str) -> str:
     return f"{key}='{escaped}'"
 
 
+def _workspace_folder(kind: str, *, _root_) -> str:
+    """`${ws:<kind>}` in a config: that folder of the config's own workspace (workspace.LAYOUT)."""
+    return work_dir(_root_.work, kind)
+
+
 def compose(config_name: str, overrides: list[str]):
     """Hydra compose -> the OmegaConf config (interpolations not yet resolved)."""
     from hydra import compose as hydra_compose, initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
+    from omegaconf import OmegaConf
 
+    OmegaConf.register_new_resolver("ws", _workspace_folder, replace=True)
     GlobalHydra.instance().clear()
     with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base=None):
         return hydra_compose(config_name=config_name, overrides=overrides)
@@ -163,7 +176,9 @@ def run(argv: list[str]) -> int:
         cfg = compose(config_name, overrides)
         if show_help:
             print(f"tgt {command}: {help_line}\n\noptions (key: default):")
-        print(OmegaConf.to_yaml(cfg, resolve=not show_help), end="")
+            print(workspace_defaults_shown(OmegaConf.to_yaml(cfg)), end="")
+        else:
+            print(OmegaConf.to_yaml(cfg, resolve=True), end="")
         return 0
     cfg = compose_config(config_name, overrides)
     logging.basicConfig(level=getattr(logging, str(cfg.get("log_level", "INFO")).upper(), logging.INFO),

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from .errors import TgtError
 from .params import Common, build_params
+from .workspace import work_dir, work_path
 
 log = logging.getLogger(__name__)
 
@@ -49,15 +50,16 @@ def demo_steps(o: DemoOptions) -> list[tuple[str, list[str]]]:
                "temporal.channels=32"] if tiny
               else [f"max_epochs={o.lifter_epochs}", "steps_per_epoch=150", "batch_size=32"]) + ["threads=1"]
     text = ["encoder=tiny", "epochs=2"] if tiny else []
+    synth, lifter_synth, heldout = (work_dir(work, k) for k in ("synth", "lifter_synth", "heldout"))
     steps = [
         ("synth", [f"talks={o.talks}", f"clips_per_talk={o.clips_per_talk}"]),
-        ("ingest", ["source=synth", f"input={work}/synth"]),
+        ("ingest", ["source=synth", f"input={synth}"]),
         # the lifter learns from a separate synthetic corpus (another seed: other speakers and talks), never
         # from the true 3D of the talks it lifts; `lift` then scores its 3D against that truth
         ("synth", [f"talks={o.talks if tiny else o.lifter_talks}", f"clips_per_talk={o.clips_per_talk}",
-                   f"out={work}/lifter_synth", f"seed={o.seed + 2000}"]),
-        ("train lifter", [f"data=[{work}/lifter_synth/corpus]"] + lifter),
-        ("lift", [f"truth={work}/synth/corpus"]),
+                   f"out={lifter_synth}", f"seed={o.seed + 2000}"]),
+        ("train lifter", [f"data=[{lifter_synth}/corpus]"] + lifter),
+        ("lift", [f"truth={synth}/corpus"]),
         ("annotate import", []),
         ("annotate aggregate", []),
         ("train classifier", text),
@@ -65,16 +67,16 @@ def demo_steps(o: DemoOptions) -> list[tuple[str, list[str]]]:
         ("build-libraries", ["encoder=tiny"] if tiny else []),
     ]
     for i, sentence in enumerate(o.sentences):
-        steps.append(("generate", [as_typed(f"text={sentence}"), f"out={work}/generated/demo_{i}"]
+        steps.append(("generate", [as_typed(f"text={sentence}"), f"out={work_dir(work, 'generated')}/demo_{i}"]
                       + (["video=false"] if tiny else [])))
     steps += [
         # FGD features learnt from the motion the systems are compared with (the true 3D here)
-        ("train fgd-ae", [f"corpus={work}/synth/corpus"] + (["epochs=3"] if tiny else [])),
+        ("train fgd-ae", [f"corpus={synth}/corpus"] + (["epochs=3"] if tiny else [])),
         # evaluated on talks no model or library has seen: a second synthetic corpus of another seed, its true
         # 3D the ground truth (eval motion refuses any model or library whose provenance holds one of them)
         ("synth", [f"talks={o.heldout_talks}", f"clips_per_talk={o.clips_per_talk}",
-                   f"out={work}/heldout", f"seed={o.seed + 1000}"]),
-        ("eval motion", [f"corpus={work}/heldout/corpus", f"audio_dir={work}/heldout/audio", "split=all",
+                   f"out={heldout}", f"seed={o.seed + 1000}"]),
+        ("eval motion", [f"corpus={heldout}/corpus", f"audio_dir={heldout}/audio", "split=all",
                          f"max_segments={o.eval_segments}"]),
         ("release", [f"version={o.release_version}"]),
     ]
@@ -99,7 +101,7 @@ def demo_command(cfg: dict) -> None:
     t_all = time.perf_counter()
     timings = []
     for name, overrides in steps:
-        if name == "release" and (work / "releases" / str(o.release_version)).exists():
+        if name == "release" and (work_path(work, "releases") / o.release_version).exists():
             print(f"\n== tgt release: {o.release_version} exists and releases are immutable: skipped "
                   "(release_version=<new> makes another)")
             continue
@@ -110,19 +112,23 @@ def demo_command(cfg: dict) -> None:
         t0 = time.perf_counter()
         getattr(importlib.import_module(module), func)(sub)
         timings.append((name, time.perf_counter() - t0))
-    if (work / "corpus3d" / "report.parquet").is_file():
+    if (work_path(work, "lifted") / "report.parquet").is_file():
         from .lifting.stage import print_truth_summary
-        print_truth_summary(work / "corpus3d")
+        print_truth_summary(work_path(work, "lifted"))
     print("\n== demo finished in {:.0f} s".format(time.perf_counter() - t_all))
     for name, dt in timings:
         print(f"   {name:<22} {dt:7.1f} s")
     print(f"\nWhere to look (workspace {work}):")
-    for rel, what in (("synth", "synthetic corpus: OpenPose JSON, audio, words, MTurk CSV, pickles, ground truth"),
-                      ("corpus3d", "ingested and lifted corpus (tgt validate work/corpus3d)"),
-                      ("annotated", "the TED Gesture-Type dataset: 3D + consensus gestures"),
-                      ("models", "lifter, classifier, word selector, FGD autoencoder"),
-                      ("libraries", "imagistic, beat and no-gesture libraries (tgt qa library)"),
-                      ("generated", "generated gestures: motion.mp4, motion.rrd (rerun), BVH, Kinect CSV, scores"),
-                      ("eval/report.md", "numerical evaluation"), ("releases", "versioned release")):
-        if (work / rel).exists():
-            print(f"   {work / rel}: {what}")
+    lifted = work_path(work, "lifted")
+    for path, what in ((work_path(work, "synth"), "synthetic corpus: OpenPose JSON, audio, words, MTurk CSV, pickles, "
+                                                  "ground truth"),
+                       (lifted, f"ingested and lifted corpus (tgt validate work/{lifted.name})"),
+                       (work_path(work, "annotated"), "the TED Gesture-Type dataset: 3D + consensus gestures"),
+                       (work_path(work, "lifter").parent, "lifter, classifier, word selector, FGD autoencoder"),
+                       (work_path(work, "libraries"), "imagistic, beat and no-gesture libraries (tgt qa library)"),
+                       (work_path(work, "generated"), "generated gestures: motion.mp4, motion.rrd (rerun), BVH, "
+                                                      "Kinect CSV, scores"),
+                       (work_path(work, "eval") / "report.md", "numerical evaluation"),
+                       (work_path(work, "releases"), "versioned release")):
+        if path.exists():
+            print(f"   {path}: {what}")

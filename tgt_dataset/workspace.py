@@ -5,7 +5,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-# Sub-paths of the workspace, one per artifact kind (configs interpolate the same names).
+# Sub-paths of the workspace, one per artifact kind: the one place that names them (the configs' defaults
+# read them through the CLI's `${ws:<kind>}` resolver).
 LAYOUT = {
     "synth": "synth",  # tgt synth output (raw files + corpus/ artifact)
     "corpus": "corpus",  # ingested 2D corpus
@@ -21,8 +22,19 @@ LAYOUT = {
     "generated": "generated",
     "eval": "eval",
     "releases": "releases",
+    "heldout": "heldout",  # tgt demo: a synthetic corpus of another seed that no model or library has seen
+    "lifter_synth": "lifter_synth",  # tgt demo: the lifter's own synthetic corpus (other speakers)
+    "qa": "qa",  # rerun recordings of `tgt qa annotations` and `tgt qa library`
+    "study": "study",  # tgt study export
 }
 
 
+def work_dir(work, kind: str) -> str:
+    """`<work>/<sub-path>` as text, the workspace exactly as given (`./tgt-work/corpus3d`, not normalised)."""
+    if kind not in LAYOUT:
+        raise KeyError(f"no workspace folder {kind!r}; known: {', '.join(LAYOUT)}")
+    return f"{work}/{LAYOUT[kind]}"
+
+
 def work_path(work, kind: str) -> Path:
-    return Path(work) / LAYOUT[kind]
+    return Path(work_dir(work, kind))

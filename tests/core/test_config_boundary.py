@@ -1,15 +1,18 @@
 """One config boundary: every command's YAML composes and builds its parameter dataclass, the YAML's defaults
-are the dataclass's (they cannot drift apart), and an unknown key is refused with the accepted ones listed."""
+are the dataclass's (they cannot drift apart), an unknown key is refused with the accepted ones listed, and the
+workspace's folders are named once (workspace.LAYOUT)."""
 
 import importlib
+import re
 from dataclasses import MISSING, fields, is_dataclass
 
 import pytest
 from omegaconf import OmegaConf
 
-from tgt_dataset.cli import COMMANDS, compose, compose_config
+from tgt_dataset.cli import COMMANDS, compose, compose_config, workspace_defaults_shown
 from tgt_dataset.errors import TgtError
 from tgt_dataset.params import build_params
+from tgt_dataset.workspace import LAYOUT
 
 OPTIONS = {  # command -> the frozen dataclass its handler builds from the config
     "synth": "tgt_dataset.synth.stage:SynthOptions",
@@ -152,3 +155,29 @@ def test_values_are_converted_from_the_annotations():
             build_params(cls, dict(base, **bad), "lift")
     with pytest.raises(TgtError, match="lift: missing option.*corpus"):
         build_params(cls, {"lifter": "l", "out": "o"}, "lift")
+
+
+def leaves(d):
+    for v in d.values():
+        if isinstance(v, dict):
+            yield from leaves(v)
+        elif isinstance(v, list):
+            yield from (x for x in v if not isinstance(x, (dict, list)))
+        else:
+            yield v
+
+
+@pytest.mark.parametrize("command", list(COMMANDS))
+def test_workspace_folders_are_named_once(command):
+    """Defaults inside the workspace come from workspace.LAYOUT (`${ws:<kind>}`), never `${work}/<folder>`."""
+    raw = OmegaConf.to_container(compose(COMMANDS[command][1], []), resolve=False)
+    text = [v for v in leaves(raw) if isinstance(v, str)]
+    assert not [v for v in text if "${work}" in v]
+    assert {k for v in text for k in re.findall(r"\$\{ws:(\w+)\}", v)} <= set(LAYOUT)
+
+
+def test_workspace_defaults_resolve_as_before(tmp_path):
+    assert compose_config("lift", [])["out"] == "./tgt-work/corpus3d"
+    cfg = compose_config("train_lifter", [f"work={tmp_path}"])
+    assert cfg["data"] == [f"{tmp_path}/synth/corpus"] and cfg["out"] == f"{tmp_path}/models/lifter"
+    assert workspace_defaults_shown("out: ${ws:lifted}\n") == "out: ${work}/corpus3d\n"  # what --help shows
