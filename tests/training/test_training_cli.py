@@ -45,7 +45,8 @@ def test_predict_prints_each_word(work, capsys):
 
 
 def test_eval_prints_baselines_ablation_and_the_last_line(work, training_corpus, capsys):
-    run(["eval", "classifier", f"work={work}", f"corpus={training_corpus}", "ablation_finetune=false", "progress=false"])
+    run(["eval", "classifier", f"work={work}", f"corpus={training_corpus}", "ablation_finetune=false",
+         "progress=false"])
     out = capsys.readouterr().out
     lines = out.strip().splitlines()
     assert re.fullmatch(r"macro-F1 \d\.\d{3} majority \d\.\d{3} bow-logreg \d\.\d{3}", lines[-1]), lines[-1]
@@ -76,7 +77,8 @@ def test_bad_options_fail_in_one_line(work, training_corpus):
     with pytest.raises((TgtError, HydraException)):
         run(["train", "classifier", f"work={work}", "+colour=red"])
     with pytest.raises(TgtError, match="mode="):
-        run(["train", "classifier", f"work={work}", f"corpus={training_corpus}", "mode=quick", "out=/tmp/x-never", *TINY])
+        run(["train", "classifier", f"work={work}", f"corpus={training_corpus}", "mode=quick", "out=/tmp/x-never",
+             *TINY])
     with pytest.raises(TgtError, match="not a local model folder"):
         run(["train", "classifier", f"work={work}", f"corpus={training_corpus}", "encoder=/nonexistent",
              "out=/tmp/x-never"])

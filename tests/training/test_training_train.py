@@ -19,7 +19,8 @@ FAST = TrainSettings(epochs=10, progress=False)
 def trained(training_corpus, tmp_path_factory):
     d = tmp_path_factory.mktemp("trained")
     m = train_classifier(training_corpus, d / "clf", encoder="tiny", settings=FAST)
-    s = train_word_selector(training_corpus, d / "sel", encoder="tiny", settings=TrainSettings(epochs=10, progress=False))
+    s = train_word_selector(training_corpus, d / "sel", encoder="tiny",
+                            settings=TrainSettings(epochs=10, progress=False))
     return d, m, s
 
 

@@ -1,6 +1,6 @@
 """Test helpers shipped with the package (like lhotse.testing.dummies): tiny corpora written by the real
 corpus writer, tiny pose sequences and tiny models, deterministic from their seed. Nothing in the toolkit
-imports them; tests and benchmarks do.
+imports them; tests do.
 
 - dummies: tiny_corpus (an artifact), tiny_corpus_data (its contents), with_streams, write_corpus_artifact,
   tiny_words and the words that decide a gesture's type;
@@ -14,5 +14,6 @@ from .dummies import (CONCEPT_WORDS, LIBRARY_CORPUS, tiny_corpus, tiny_corpus_da
 from .models import TINY_LIFTER, hash_embed, tiny_lifter
 from .poses import body25_view, gesture_motion, pose_arms
 
-__all__ = ["CONCEPT_WORDS", "LIBRARY_CORPUS", "tiny_corpus", "tiny_corpus_data", "tiny_words", "with_streams", "write_corpus_artifact",
-           "TINY_LIFTER", "hash_embed", "tiny_lifter", "body25_view", "gesture_motion", "pose_arms"]
+__all__ = ["CONCEPT_WORDS", "LIBRARY_CORPUS", "tiny_corpus", "tiny_corpus_data", "tiny_words", "with_streams",
+           "write_corpus_artifact", "TINY_LIFTER", "hash_embed", "tiny_lifter", "body25_view", "gesture_motion",
+           "pose_arms"]

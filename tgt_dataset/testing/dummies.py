@@ -1,12 +1,12 @@
 """Tiny corpora for tests, written by the real corpus writer.
 
 A tiny corpus is videos of back-to-back segments; a segment is back-to-back gestures, each spoken over by a
-short phrase whose words decide its type: an Imagistic phrase is an article and a concept word (its
-representative word, the gesture's `words`, with the concept), a Beat phrase emphasis ("really important"), a
-No-Gesture phrase filler ("um so"). Poses are typed gestures (each gesture moves as its type and concept say,
-poses.typed_gesture) or smooth gesturing over the whole segment (poses.gesture_motion), as a 3D stream and/or
-the 2D a frontal camera and detector see of it. Every draw comes from the seed: the same options give the same
-corpus, byte for byte.
+short phrase whose words decide its type: an Imagistic phrase is an article and a word of its concept (its
+representative word, the gesture's `words`; the concepts taken in turn, so each has as many gestures), a Beat
+phrase emphasis ("really important"), a No-Gesture phrase filler ("um so"). Poses are typed gestures (each
+gesture moves as its type and concept say, poses.typed_gesture) or smooth gesturing over the whole segment
+(poses.gesture_motion), as a 3D stream and/or the 2D a frontal camera and detector see of it. Every draw comes
+from the seed: the same options give the same corpus, byte for byte.
 
     from tgt_dataset.testing import tiny_corpus
     corpus = tiny_corpus(tmp_path / "corpus", videos=2, streams=("3d", "2d"))
@@ -71,11 +71,11 @@ def gesture_types(rng, n: int, order: str) -> list[str]:
     raise ValueError(f"order must be one of {ORDERS}, got {order!r}")
 
 
-def phrase(rng, gesture_type: str, concept_words: tuple[str, ...] = (), remark_words: int = 1):
+def phrase(rng, gesture_type: str, its_words: tuple[str, ...] = (), remark_words: int = 1):
     """-> (the words said over a gesture of this type, its representative words): an Imagistic gesture's are
-    `remark_words` of its concept's words, said after an article."""
+    `remark_words` of its concept's words `its_words`, said after an article."""
     if gesture_type == "Imagistic":
-        words = tuple(str(w) for w in rng.choice(concept_words, remark_words, replace=False))
+        words = tuple(str(w) for w in rng.choice(its_words, remark_words, replace=False))
         return (str(rng.choice(ARTICLES)),) + words, words
     pool = BEAT_PHRASES if gesture_type == "Beat" else NO_GESTURE_PHRASES
     return pool[int(rng.integers(len(pool)))], ()
@@ -114,7 +114,7 @@ def tiny_corpus_data(*, videos: int = 3, segments_per_video: int = 1, gestures_p
         for s in range(segments_per_video):
             rng = np.random.default_rng((seed, v, s))  # each segment its own stream of draws
             motion_seed, view_seed = (int(x) for x in rng.integers(2**31, size=2))
-            moving = np.random.default_rng(motion_seed)  # the motion's own draws: the words are the same without
+            moving = np.random.default_rng(motion_seed)  # the motion's own draws: words alike with or without
             sid, k = f"talk{v}_{s}", v * segments_per_video + s
             words, parts, cursor = [], [], 0
             for g, typ in enumerate(gesture_types(rng, gestures_per_segment, order)):
