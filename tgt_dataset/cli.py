@@ -1,7 +1,9 @@
 """The `tgt` command line: `tgt <command> [key=value ...]` with hydra overrides.
 
-Hydra stops here: each command's handler receives a plain, fully resolved dict and calls stage functions with
-plain typed parameters. Configs live in the top-level `configs/` folder, one primary config per command."""
+Hydra stops here: each command's handler receives a plain, fully resolved dict, builds its frozen options from
+it (tgt_dataset/params.build_params) and calls stage functions with plain typed parameters. Configs live in the
+top-level `configs/` folder, one primary config per command; their workspace defaults are `${ws:<kind>}`
+(tgt_dataset/workspace.LAYOUT)."""
 
 from __future__ import annotations
 
@@ -165,12 +167,18 @@ def compose_config(config_name: str, overrides: list[str]) -> dict:
     return OmegaConf.to_container(compose(config_name, overrides), resolve=True, throw_on_missing=True)
 
 
+def handler_of(command: str):
+    """The command's handler function; its module is imported on first use (a command loads only its stage)."""
+    module, func = COMMANDS[command][0].split(":")
+    return getattr(importlib.import_module(module), func)
+
+
 def run(argv: list[str]) -> int:
     if not argv or argv[0] in ("-h", "--help", "help"):
         print(usage())
         return 0
     command, overrides, print_cfg, show_help = split_argv(argv)
-    handler, config_name, help_line, _ = COMMANDS[command]
+    _, config_name, help_line, _ = COMMANDS[command]
     if show_help or print_cfg:
         from omegaconf import OmegaConf
         cfg = compose(config_name, overrides)
@@ -183,9 +191,8 @@ def run(argv: list[str]) -> int:
     cfg = compose_config(config_name, overrides)
     logging.basicConfig(level=getattr(logging, str(cfg.get("log_level", "INFO")).upper(), logging.INFO),
                         format="%(levelname).1s %(name)s: %(message)s")
-    module, func = handler.split(":")
     with numeric_warnings_logged():
-        getattr(importlib.import_module(module), func)(cfg)
+        handler_of(command)(cfg)
     return 0
 
 

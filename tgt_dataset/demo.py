@@ -88,9 +88,7 @@ def demo_steps(o: DemoOptions) -> list[tuple[str, list[str]]]:
 
 
 def demo_command(cfg: dict) -> None:
-    import importlib
-
-    from .cli import COMMANDS, compose_config
+    from .cli import COMMANDS, compose_config, handler_of
 
     o = build_params(DemoOptions, cfg, "demo")
     work = Path(o.work)
@@ -106,11 +104,9 @@ def demo_command(cfg: dict) -> None:
                   "(release_version=<new> makes another)")
             continue
         print(f"\n== tgt {name} " + " ".join(x for x in overrides if not x.startswith(("work=", "seed=", "workers=", "device="))))
-        handler, config_name, _, _ = COMMANDS[name]
-        sub = compose_config(config_name, overrides)
-        module, func = handler.split(":")
+        sub = compose_config(COMMANDS[name][1], overrides)
         t0 = time.perf_counter()
-        getattr(importlib.import_module(module), func)(sub)
+        handler_of(name)(sub)
         timings.append((name, time.perf_counter() - t0))
     if (work_path(work, "lifted") / "report.parquet").is_file():
         from .lifting.stage import print_truth_summary
