@@ -64,10 +64,10 @@ def test_lift_command(trained, corpus_2d, tmp_path, capsys):
 
 def test_lift_scores_against_a_separate_truth_corpus(trained, corpus_2d, tmp_path, capsys):
     """truth= names another corpus: its 3D of the same segment ids is the truth; an offset start is aligned."""
-    from tgt_dataset.artifacts import artifact_writer
-    from tgt_dataset.corpus import CorpusData, write_corpus
+    from tgt_dataset.corpus import CorpusData
     from tgt_dataset.lifting.stage import truth_scores
     from tgt_dataset.records import PoseSequence
+    from tgt_dataset.testing import write_corpus_artifact
 
     _, lifter = trained
     if not (lifter / "model.pt").exists():
@@ -75,10 +75,8 @@ def test_lift_scores_against_a_separate_truth_corpus(trained, corpus_2d, tmp_pat
     data = read_corpus(corpus_2d).load()
     only_2d = {sid: {"2d": st["2d"]} for sid, st in data.poses.items()}
     truth = {sid: {"3d": st["3d"]} for sid, st in data.poses.items()}
-    with artifact_writer(tmp_path / "c2d", "test_motion") as w:
-        write_corpus(w, CorpusData(data.segments, only_2d, []))
-    with artifact_writer(tmp_path / "truth", "test_motion") as w:
-        write_corpus(w, CorpusData(data.segments, truth, []))
+    write_corpus_artifact(tmp_path / "c2d", CorpusData(data.segments, only_2d, []), "test_motion")
+    write_corpus_artifact(tmp_path / "truth", CorpusData(data.segments, truth, []), "test_motion")
     out = tmp_path / "c3d"
     lift_command(compose_config("lift", [f"corpus={tmp_path / 'c2d'}", f"lifter={lifter}", f"out={out}",
                                          f"truth={tmp_path / 'truth'}", "threads=1", "kinect=false"]))
