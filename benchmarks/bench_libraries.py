@@ -71,7 +71,6 @@ def feature_sweep(corpora: list[str], k_range=(10, 60)) -> None:
     from library_build.clips import Limits, extract_clips, screen
     from library_build.clustering import agreement, cluster_gestures, cut
     from library_build.features import feature_matrix
-    from library_build.stage import resolve_corpus
     from tgt_dataset.corpus import read_corpus
 
     variants = [("wrists", "arclength", 0.7, "none"), ("wrists", "arclength", 0.0, "none"),
@@ -79,7 +78,7 @@ def feature_sweep(corpora: list[str], k_range=(10, 60)) -> None:
                 ("wrists", "arclength", 0.7, "dominant"), ("bones", "arclength", 0.7, "none"),
                 ("bones", "arclength", 0.0, "none"), ("bones", "time", 0.0, "none")]
     for path in corpora:
-        corpus = read_corpus(resolve_corpus(path))
+        corpus = read_corpus(path)
         clips, _ = screen(extract_clips(corpus, ("Imagistic",), progress=False)[0], Limits())
         truth = np.array([c.concept for c in clips])
         k_true = len(set(truth))
@@ -107,12 +106,11 @@ def evaluate(libraries: str, corpus_path: str, seed: int = 0) -> None:
     gesture of its concept), beat landing (every motion keyframe on its audio keyframe), and no-gesture end
     poses against the real neighbours' Labanotation."""
     from library_build.clips import extract_clips
-    from library_build.stage import resolve_corpus
     from tgt_dataset.corpus import read_corpus
     from tgt_dataset.motion.distance import laban_distance
 
     libs = load_libraries(libraries)
-    corpus = read_corpus(resolve_corpus(corpus_path))
+    corpus = read_corpus(corpus_path)
     rng = np.random.default_rng(seed)
     clips, _ = extract_clips(corpus, ("Imagistic", "Beat", "No-Gesture"), progress=False)
     img = [c for c in clips if c.type == "Imagistic" and c.word_positions and c.word_positions[0] >= 0]

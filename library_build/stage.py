@@ -59,7 +59,7 @@ def build_libraries(corpus, out, libraries=NAMES, *, fps: float = 25.0, stream: 
     if bad or not libraries:
         raise TgtError(f"unknown library {', '.join(bad) or '(none)'}; expected all or one of {', '.join(NAMES)}")
     limits = {n: (limits or {}).get(n, Limits()) for n in libraries}
-    corp = read_corpus(resolve_corpus(corpus))
+    corp = read_corpus(corpus)
     split = resolve_split(corp, split)
     in_split = set(corpus_split_ids(corp, split))
     gestures = select_source(corp.gestures_df, source)
@@ -104,15 +104,6 @@ def build_libraries(corpus, out, libraries=NAMES, *, fps: float = 25.0, stream: 
         (w.file("report.md")).write_text(report(built))
         w.counts.update({f"{n}_entries": b.stats["entries"] for n, b in built.items()})
     return {n: b.stats for n, b in built.items()}
-
-
-def resolve_corpus(path) -> Path:
-    """A corpus artifact, or a folder holding one in corpus/ (a `tgt synth` output, which has its own
-    _stage.json at the top, so read_corpus does not look inside)."""
-    p = Path(path)
-    if not (p / "segments.parquet").is_file() and (p / "corpus" / "segments.parquet").is_file():
-        return p / "corpus"
-    return p
 
 
 def _counts(stats: dict) -> dict:

@@ -535,9 +535,14 @@ class Corpus:
         return CorpusData(segments=segs, poses=poses, gestures=self.gestures(), fps=fps)
 
 
-def read_corpus(path) -> Corpus:
+def corpus_path(path) -> Path:
+    """The corpus artifact a path names: the folder itself, or the corpus/ inside a `tgt synth` output folder."""
     p = Path(path)
     if p.is_dir() and not (p / "segments.parquet").exists() and not (p / PARENT_FILE).exists() \
             and (p / "corpus" / "_stage.json").exists():
-        p = p / "corpus"  # a synth output folder holds its corpus artifact in corpus/
-    return Corpus(p)
+        return p / "corpus"
+    return p
+
+
+def read_corpus(path) -> Corpus:
+    return Corpus(corpus_path(path))

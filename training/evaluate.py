@@ -26,7 +26,7 @@ from .data import IGNORE, TextExample, unseen_masks, vocabulary, word_key
 from .metrics import best_threshold, classification_metrics, labelled, selector_metrics
 from .selector import (prior_val_scores, selector_examples, selector_scores, selector_splits,
                        word_prior_scores)
-from .train import DataSettings, classifier_of, classifier_splits, corpus_dir, fit_classifier, load_examples, \
+from .train import DataSettings, classifier_of, classifier_splits, corpus_path, fit_classifier, load_examples, \
     settings_from_dict
 
 log = logging.getLogger(__name__)
@@ -144,8 +144,8 @@ def evaluate_classifier(model_dir, corpus, *, train_corpus=None, encoder=None, s
         raise TgtError(f"training corpus {train_corpus} (recorded in {model_dir}/training_args.json) is missing; "
                        "pass train_corpus=<dir>")
     encoder = encoder or args["encoder"]
-    corpus = corpus_dir(corpus)
-    same = sha256_input(corpus) == sha256_input(corpus_dir(train_corpus))
+    corpus = corpus_path(corpus)
+    same = sha256_input(corpus) == sha256_input(corpus_path(train_corpus))
     examples = classifier_splits(load_examples(corpus, data), data)
     texts, split = pick_texts(examples, split, same)
     train_examples = classifier_splits(load_examples(train_corpus, data), data)
@@ -188,7 +188,7 @@ def evaluate_word_selector(model_dir, corpus, *, split: str = "auto", device: st
     sel = load_word_selector(model_dir, device)
     args = read_training_args(model_dir)
     data = _data_settings(args)
-    corpus = corpus_dir(corpus)
+    corpus = corpus_path(corpus)
     same = Path(args["corpus"]).exists() and sha256_input(corpus) == sha256_input(Path(args["corpus"]))
     examples = selector_splits(selector_examples(load_examples(corpus, data), args.get("texts", "with_remark")), data)
     split = ("test" if same else "all") if split == "auto" else split

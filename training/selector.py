@@ -23,7 +23,7 @@ from .data import TextExample, assign_splits, paper_split, selector_targets, spl
 from .loop import TrainSettings
 from .metrics import best_threshold, plot_curves, selector_metrics
 from .model import build_model
-from .train import DataSettings, Fitted, corpus_dir, fit, load_examples, parts
+from .train import DataSettings, Fitted, corpus_path, fit, load_examples, parts
 
 
 def selector_examples(examples: list[TextExample], texts: str = "with_remark") -> list[TextExample]:
@@ -112,7 +112,7 @@ def train_word_selector(corpus, out, *, encoder=None, settings: TrainSettings = 
                "test_baseline_word_prior": (selector_metrics(yt, word_prior_scores(train, test, tok),
                                                              best_threshold(*prior_val_scores(train, val, tok)))
                                             if len(yt) else None)}
-    corpus = corpus_dir(corpus)
+    corpus = corpus_path(corpus)
     args = {"task": WORD_SELECTION, "corpus": str(corpus.resolve()), "encoder": resolve_encoder(encoder),
             "settings": asdict(settings), "data": asdict(data), "texts": texts, "threshold": threshold}
     model.config.tgt_training = {k: v for k, v in args.items() if k != "corpus"}

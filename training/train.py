@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from tgt_dataset.artifacts import artifact_writer, check_can_write
-from tgt_dataset.corpus import read_corpus
+from tgt_dataset.corpus import corpus_path, read_corpus
 from tgt_dataset.errors import TgtError
 from tgt_dataset.segment_record import SEGMENTS_FILE, segment_record
 from tgt_dataset.text.encoder import load_tokenizer, resolve_encoder
@@ -46,16 +46,8 @@ class DataSettings:
     seed: int = 0
 
 
-def corpus_dir(path) -> Path:
-    """The corpus artifact itself: a `tgt synth` output folder holds it in corpus/."""
-    p = Path(path)
-    if not (p / "segments.parquet").exists() and (p / "corpus" / "segments.parquet").exists():
-        return p / "corpus"
-    return p
-
-
 def load_examples(corpus, data: DataSettings) -> list[TextExample]:
-    c = read_corpus(corpus_dir(corpus)) if isinstance(corpus, (str, Path)) else corpus
+    c = read_corpus(corpus_path(corpus)) if isinstance(corpus, (str, Path)) else corpus
     return examples_from_corpus(c, list(data.sources) or None, data.uncovered)
 
 
@@ -168,7 +160,7 @@ def train_classifier(corpus, out, *, encoder=None, settings: TrainSettings = Tra
                                  "history": t.history,
                                  "test": classifier_test_metrics(classifier_of(fitted, settings, False), test)
                                  if test else None}
-    corpus = corpus_dir(corpus)
+    corpus = corpus_path(corpus)
     args = {"task": GESTURE_TYPE, "corpus": str(corpus.resolve()), "encoder": resolve_encoder(encoder),
             "settings": asdict(settings), "augmentation": augmentation.as_dict(), "window": window,
             "data": asdict(data)}
