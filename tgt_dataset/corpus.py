@@ -226,12 +226,12 @@ def read_streams(sources) -> dict[str, PoseSequence]:
 
 @dataclass
 class CorpusData:
-    """Everything a corpus writer needs, in memory."""
+    """A corpus built in memory, for write_corpus (the write side; reading goes through Corpus, whose views
+    and streams need no such copy). Each segment's fps is its poses'."""
 
     segments: list[Segment] = field(default_factory=list)
     poses: dict[str, dict[str, PoseSequence]] = field(default_factory=dict)  # segment id -> stream -> seq
     gestures: list[GestureAnnotation] = field(default_factory=list)
-    fps: dict[str, float] = field(default_factory=dict)  # segment id -> pose fps (when it has poses)
 
 
 def segments_frame(segments: list[Segment], poses: dict, fps: dict) -> pd.DataFrame:
@@ -271,9 +271,7 @@ def write_corpus(writer: ArtifactWriter, data: CorpusData) -> None:
         for stream, seq in streams.items():
             arrays.update(pose_arrays(stream, seq))
         writer.write_npz(f"poses/{sid}.npz", arrays)
-    fps = dict(data.fps)
-    for sid, streams in data.poses.items():
-        fps.setdefault(sid, next(iter(streams.values())).fps)
+    fps = {sid: next(iter(streams.values())).fps for sid, streams in data.poses.items()}  # the first stream's
     write_tables(writer, data.segments, data.poses, fps, data.gestures)
     writer.counts["frames"] = int(sum(next(iter(v.values())).n_frames for v in data.poses.values()))
 
@@ -531,8 +529,7 @@ class Corpus:
         """The whole corpus in memory (for writers of a standalone copy, e.g. a release)."""
         segs = self.segments()
         poses = {s.id: self.poses(s.id) for s in segs if self.has_poses(s.id)}
-        fps = dict(zip(self.segments_df["id"], self.segments_df["fps"]))
-        return CorpusData(segments=segs, poses=poses, gestures=self.gestures(), fps=fps)
+        return CorpusData(segments=segs, poses=poses, gestures=self.gestures())
 
 
 def corpus_path(path) -> Path:
