@@ -1,6 +1,6 @@
 """OpenPose JSON ingest throughput (frames per second), serial and over the process pool.
 
-    python benchmarks/bench_ingest.py [--videos 4] [--frames 1500] [--people 2] [--workers 1 2] [--ray]
+    python benchmarks/bench_ingest.py [--videos 4] [--frames 1500] [--people 2] [--workers 1 2] [--ray] [--parts]
 
 Writes OpenPose 1.3 JSON like TED's (BODY_25 + 70 face + 2 x 21 hand points per person, three decimals,
 about 8 KB per person-frame; Yoon's 106 h of raw TED poses are 80 GB for ~9.5 M frames, ~8.5 KB a frame)
@@ -10,6 +10,7 @@ Prints a table and what the TED release (9.5 M frames) would take at each measur
 `openpose ingest: <n> frames/s end to end (<k> workers)` for the largest pool measured. `--ray` adds a run
 with executor=ray on a local Ray instance (its start, a few seconds, is part of the wall time). Run it with
 another checkout's package first on PYTHONPATH to measure a before/after pair with the same data.
+`--parts` adds where the CPU of a workers=1 ingest goes, in microseconds a frame (see `parts`).
 """
 
 from __future__ import annotations
@@ -56,6 +57,95 @@ def write_video(folder: Path, frames: int, people: int, rng) -> int:
     return size
 
 
+def thread_cpu(fn) -> float:
+    """The CPU seconds of this thread that fn() takes."""
+    t0 = time.thread_time()
+    fn()
+    return time.thread_time() - t0
+
+
+def parts(root: Path, out: Path, n: int, repeat: int) -> list[tuple[str, float]]:
+    """CPU seconds a frame of the parts of `tgt ingest source=openpose`, workers=1 (the run is in this thread).
+
+    The per-video functions are timed inside the run (wrapped: a few calls a video, no measurable overhead);
+    of `repeat` runs the one with the least CPU is shown, all its parts from that run. The per-frame steps of
+    the reader are timed apart, since wrapping 3 calls a frame would add its own cost: the reader's loop over
+    every file is run with its first step only (open relative to the folder + fstat + read + close), then
+    with sha256 added, then with orjson.loads added (each the best of `repeat`); each step is the difference."""
+    import hashlib
+
+    import orjson
+
+    from tgt_dataset.ingest import openpose_fast, process, stage
+    from tgt_dataset.ingest.common import IngestParams
+
+    timed = {(openpose_fast, "read_fast"): "read_openpose_folder (fast reader)",
+             (openpose_fast, "_frame_names"): "listing the folder",
+             (openpose_fast, "_parse"): "reading and parsing the frames (_parse)",
+             (openpose_fast, "_coordinates"): "coordinate detection", (openpose_fast, "detect_layout"): "layout",
+             (openpose_fast, "track_speaker_video"): "speaker tracking",
+             (process, "process_clip"): "QC filters (process_clip)", (process, "write_shard"): "pose shards (zlib)",
+             (stage, "_write"): "tables, report", (stage, "folder_sha256"): "input digest (driver)"}
+    originals = {key: getattr(*key) for key in timed}
+    spent: dict[str, float] = {}
+
+    def wrapped(fn, label):
+        def call(*a, **k):
+            t0 = time.thread_time()
+            try:
+                return fn(*a, **k)
+            finally:
+                spent[label] += time.thread_time() - t0
+        return call
+
+    runs = []
+    try:
+        for key, label in timed.items():
+            setattr(*key, wrapped(originals[key], label))
+        for _ in range(repeat):
+            spent = dict.fromkeys(timed.values(), 0.0)
+            total = thread_cpu(lambda: stage.ingest("openpose", root, out, IngestParams("openpose"), workers=1,
+                                                    overwrite=True))
+            runs.append((total, spent))
+    finally:
+        for key, fn in originals.items():
+            setattr(*key, fn)
+    total, best = min(runs, key=lambda r: r[0])
+    folders = [(v, sorted(os.listdir(v))) for v in sorted(root.iterdir())]
+
+    def reader_loop(steps: int):
+        sha256, loads = hashlib.sha256, orjson.loads
+        for v, names in folders:
+            dfd = os.open(v, os.O_RDONLY)
+            try:
+                for name in names:
+                    fd = os.open(name, os.O_RDONLY, dir_fd=dfd)
+                    data = os.read(fd, os.fstat(fd).st_size)
+                    os.close(fd)
+                    if steps > 1:
+                        sha256(data).hexdigest()
+                    if steps > 2:
+                        loads(data)
+            finally:
+                os.close(dfd)
+
+    upto = [min(thread_cpu(lambda: reader_loop(k)) for _ in range(repeat)) for k in (1, 2, 3)]
+    steps = {"open + fstat + read + close": upto[0], "sha256 of the bytes": upto[1] - upto[0],
+             "orjson.loads": upto[2] - upto[1]}
+    reader, parse = best["read_openpose_folder (fast reader)"], best["reading and parsing the frames (_parse)"]
+    rows = [("tgt ingest, workers=1 (all of it)", total), ("read_openpose_folder (fast reader)", reader),
+            ("  reading and parsing the frames (_parse)", parse)]
+    rows += [(f"    {label}", c) for label, c in steps.items()]
+    rows.append(("    the rest of _parse (per-person Python, values to float64)", parse - upto[2]))
+    inside = ["listing the folder", "coordinate detection", "layout", "speaker tracking"]
+    rows += [(f"  {label}", best[label]) for label in inside]
+    rows.append(("  the rest of the reader (the speaker's arrays)", reader - parse - sum(best[k] for k in inside)))
+    after = ["QC filters (process_clip)", "pose shards (zlib)", "tables, report", "input digest (driver)"]
+    rows += [(label, best[label]) for label in after]
+    rows.append(("the rest (clips, words, _stage.json, ...)", total - reader - sum(best[k] for k in after)))
+    return [(label, c / n) for label, c in rows]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--videos", type=int, default=4)
@@ -64,6 +154,8 @@ def main() -> None:
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--repeat", type=int, default=3, help="runs of each; the fastest is reported (shared machines)")
     ap.add_argument("--ray", action="store_true", help="also time executor=ray (a local Ray instance)")
+    ap.add_argument("--parts", action="store_true", help="also print the CPU a frame of each part of a workers=1 "
+                    "ingest (listing, read, sha256, orjson, tracking, shards, ...)")
     args = ap.parse_args()
 
     import tgt_dataset
@@ -127,6 +219,19 @@ def main() -> None:
         own, kids = (resource.getrusage(k).ru_maxrss / 1024 for k in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
         print(f"peak RSS: {own:.0f} MiB this process (the driver, and every video of the workers=1 runs), "
               f"{kids:.0f} MiB the largest pool worker; {nbytes / args.videos / 2 ** 20:.1f} MiB of JSON a video")
+        if args.parts:
+            print("| part (workers=1, this thread's CPU) | us a frame |\n|---|---|")
+            for label, c in parts(root, tmp / "corpus_parts", n, args.repeat):
+                print(f"| {label} | {c * 1e6:.1f} |")
+            tiny = tmp / "tiny"  # what a run costs besides its frames: the pool's start, the tables, _stage.json
+            for k in range(args.videos):
+                write_video(tiny / f"v{k}", 10, args.people, rng)
+            for w in args.workers:
+                dt, cpu = timed(lambda w=w: ingest("openpose", tiny, tmp / "corpus_tiny", workers=w, overwrite=True,
+                                                   # 10 frames of noise may not show the layout
+                                                   params=IngestParams("openpose", keypoints="body25")))
+                print(f"fixed cost of a run, workers={w}: {dt:.3f} s wall, {cpu:.3f} s CPU "
+                      f"(`tgt ingest` of {args.videos} videos x 10 frames)")
         best = max((r for r in rows if r[0].startswith("tgt ingest") and "ray" not in r[0]), key=lambda r: r[1])
         print(f"openpose ingest: {n / best[2]:.0f} frames/s end to end ({best[1]} workers)")
     finally:

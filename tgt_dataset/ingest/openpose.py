@@ -131,6 +131,8 @@ def _keypoints(person: dict, key: str, n: int | None, path, frame: int, k: int) 
         a = np.asarray(flat, dtype=np.float64)
     except (TypeError, ValueError):
         raise InputError(path, f"{key} of person {k} is not a list of numbers", record=f"frame {frame}")
+    except OverflowError:  # an integer beyond float64 (json reads 1e400 as inf, but 1000...0 as an int)
+        raise InputError(path, f"{key} of person {k} has a non-finite value", record=f"frame {frame}")
     if a.ndim != 1 or a.size % 3 or (n is not None and a.size != 3 * n):
         want = f"{3 * n}" if n is not None else "a multiple of 3"
         raise InputError(path, f"{key} of person {k} has {a.size} values, expected {want}", record=f"frame {frame}")

@@ -1,21 +1,43 @@
 """The fast OpenPose folder reader: the same OpenPoseVideo as `openpose.read_openpose_folder_reference`, at
 close to the JSON parser's speed.
 
-Each frame file is opened once: its bytes are hashed (sha256, for the input's provenance) and parsed with orjson;
-only the four 2D keypoint arrays of each person are taken, appended to one flat list per video and turned into
-a (people, joints, 3) array a chunk of frames at a time. Everything after that (coordinates, layout, BODY_25B,
-the speaker's tracking, the stacking of the speaker's arrays) runs on whole-video arrays with the reference's
-operations and dtypes, so the values are the same bit for bit.
+The fast path. The folder is listed once (os.scandir) and opened once; every frame file is opened relative to it
+(`os.open(name, dir_fd=...)`: the folder's path is not walked again per frame), its size taken with fstat and
+its bytes read with one os.read (no file object). The bytes are hashed (sha256, for the input's provenance: the
+stage reuses these hashes, so each input file is read once) and parsed with orjson. Of each person only the four
+2D keypoint arrays are taken: body, face and both hands go with one `struct.pack_into` into the person's row of
+one float64 buffer per video (an absent or empty face or hand array: zeros there and a flag), which is the
+(people, joints, 3) array: no list of every value, no numpy conversion per Python float, no copy at the end.
+Everything after that (coordinates, layout, BODY_25B, the speaker's tracking, the stacking of the speaker's
+arrays) runs on whole-video arrays with the reference's operations and dtypes.
 
-Whatever this reader does not expect (a file it cannot parse, a size cap passed, a list of the wrong length, a
-non-number, a non-finite value, a folder listing the reference would refuse, a frame or layout check that would
-fail) makes it return None: the reference reader then reads the video and raises the error with its wording.
+Why the values are the reference's bit for bit. The reference parses with the json module: a number with a
+fraction or an exponent becomes float(text), any other an int, and numpy turns both into float64 (an int
+correctly rounded). orjson gives the same: its floats are correctly rounded (the double float(text) gives for
+the same text: halfway cases, subnormals, underflow to +-0, long mantissas and 1e23 are in the tests), its
+integers are ints (so `-0` is +0.0 and `-0.0` is -0.0 in both readers), and struct's "d" keeps a float's bits
+and converts an int with PyFloat_AsDouble, correctly rounded as numpy does. A number orjson does not take (an
+overflow to infinity such as 1e400, an integer of hundreds of digits) fails the parse here.
+
+Measured and not used: checking each file's bytes against OpenPose's fixed layout with one compiled bytes regex
+(anchored, every number token matched by JSON's grammar) and parsing the numbers in C with numpy costs more
+than orjson and the struct conversion together (per 7 KB frame of 822 values, one CPU on the shared machine:
+the regex check alone 100-130 us, np.fromstring(sep=",") 190 us, np.array(bytes.split(b","), float64) 240 us,
+np.loadtxt 200 us, pyarrow's JSON reader 83 us, its CSV reader 30 us plus 20 us to make the text one value a
+line; orjson 25-60 us, the struct conversion 4-12 us): numpy's text parsers take the GIL and call Python's
+PyOS_string_to_double once a value.
+
+Falls back. Whatever this reader does not expect (a file it cannot parse, a size cap passed, a list of the wrong
+length, a string or null among the values, a non-finite value, a folder listing the reference would refuse, a
+frame or layout check that would fail) makes it return None: the reference reader then reads the video, and
+its result or its error (with its wording) is the one given.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import struct
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +56,6 @@ from .openpose import (_FRAME_RE, BODY_SKELETONS, LAYOUTS, NATIVE_SKELETON, UNIT
 
 _PARTS = (("face_keypoints_2d", 70), ("hand_left_keypoints_2d", 21), ("hand_right_keypoints_2d", 21))
 _EXTRA = sum(n for _, n in _PARTS)  # joints after the body in a person's row
-_CHUNK_VALUES = 1 << 18  # floats collected before they become an array (bounded list memory)
 
 
 def _frame_names(folder: str) -> list[tuple[int, str]] | None:
@@ -79,11 +100,12 @@ def _xy(kp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return xy, c
 
 
-def _read(path: str, limit: int) -> bytes | None:
-    """The whole file with one os.read (no file object: half the CPU of open().read() on a 7 KB frame), or
-    None when it cannot be read or is over `limit` bytes."""
+def _read(dfd: int, name: str, limit: int) -> bytes | None:
+    """The whole file `name` of the folder open as `dfd` (opened relative to it: the folder's path is not
+    walked again for every frame), with one os.read of the size fstat gives (no file object: half the CPU of
+    open().read() on a 7 KB frame), or None when it cannot be read or is over `limit` bytes."""
     try:
-        fd = os.open(path, os.O_RDONLY)
+        fd = os.open(name, os.O_RDONLY, dir_fd=dfd)
     except OSError:
         return None
     try:
@@ -103,122 +125,128 @@ def _read(path: str, limit: int) -> bytes | None:
     return data
 
 
+_ALL_PARTS = (True, True, True)
+
+
 def _parse(folder: str, names: list[tuple[int, str]]):
     """Read and parse every frame. Returns (A (N, W, 3) float64, has (N, 3) bool, frame row of each person,
     n_people (T,), present (T,), n_body, hashes) or None."""
     limit = cap("openpose_json")
     first = names[0][0]
     t = names[-1][0] - first + 1
-    n_people = np.zeros(t, dtype=np.int64)
-    present = np.zeros(t, dtype=bool)
     hashes: dict[str, str] = {}
-    zeros = {n: [0.0] * (3 * n) for _, n in _PARTS}
-    loads, sha256 = orjson.loads, hashlib.sha256
-    vals: list = []
-    chunks: list[np.ndarray] = []
+    zeros = [[0.0] * (3 * n) for _, n in _PARTS]
+    (face_key, face_n), (left_key, left_n), (right_key, right_n) = ((k, 3 * n) for k, n in _PARTS)
+    loads, decode_error, sha256 = orjson.loads, orjson.JSONDecodeError, hashlib.sha256
+    # every person's row of float64 (body, face, left hand, right hand; zeros where absent), packed in place
+    out = np.empty(0)
+    pack = None  # struct.Struct(row).pack_into once the body's length is known
+    row_bytes = 0
     has: list[tuple[bool, bool, bool]] = []
     rows: list[int] = []
+    counts: list[int] = []  # people of each file, in file order
     nb3 = None
-    prefix = os.path.join(folder, "")
-    for n, fname in names:
-        data = _read(prefix + fname, limit)
-        if not data:
-            return None
-        hashes[fname] = sha256(data).hexdigest()
-        try:
-            obj = loads(data)
-        except orjson.JSONDecodeError:
-            return None
-        if type(obj) is not dict:
-            return None
-        people = obj.get("people")
-        if type(people) is not list:
-            return None
-        row = n - first
-        present[row] = True
-        count = 0
-        for person in people:
-            if type(person) is not dict:
+    if os.open not in os.supports_dir_fd:  # (Windows) the reference reads it
+        return None
+    try:
+        dfd = os.open(folder, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    except OSError:
+        return None
+    try:
+        for n, fname in names:
+            data = _read(dfd, fname, limit)
+            if not data:
                 return None
-            body = person.get("pose_keypoints_2d")
-            if body is None:
-                continue
-            if type(body) is not list:
+            hashes[fname] = sha256(data).hexdigest()
+            try:
+                obj = loads(data)
+            except decode_error:
                 return None
-            if not body:
-                continue
-            if nb3 is None:
-                if len(body) not in (75, 54):
+            if type(obj) is not dict:
+                return None
+            people = obj.get("people")
+            if type(people) is not list:
+                return None
+            row = n - first
+            count = 0
+            for person in people:
+                if type(person) is not dict:
                     return None
-                nb3 = len(body)
-            elif len(body) != nb3:
-                return None
-            vals += body
-            flags = []
-            for key, k in _PARTS:
-                part = person.get(key)
-                if part is None or (type(part) is list and not part):
-                    vals += zeros[k]
-                    flags.append(False)
-                elif type(part) is list and len(part) == 3 * k:
-                    vals += part
-                    flags.append(True)
+                body = person.get("pose_keypoints_2d")
+                if body is None:
+                    continue
+                if type(body) is not list:
+                    return None
+                if not body:
+                    continue
+                if nb3 is None:
+                    if len(body) not in (75, 54):
+                        return None
+                    nb3 = len(body)
+                    packer = struct.Struct(f"{nb3 + face_n + left_n + right_n}d")  # native: memcpy of each double
+                    pack, row_bytes = packer.pack_into, packer.size
+                    out = np.empty(max(64, 2 * len(names)) * (row_bytes // 8))  # 2 people a frame; grows
+                elif len(body) != nb3:
+                    return None
+                face, left, right = person.get(face_key), person.get(left_key), person.get(right_key)
+                if not (type(face) is list and len(face) == face_n and type(left) is list and
+                        len(left) == left_n and type(right) is list and len(right) == right_n):
+                    parts = [face, left, right]  # absent or empty: zeros, flag off; anything else: None
+                    flags = []
+                    for i, (part, (_, k)) in enumerate(zip(parts, _PARTS)):
+                        given = type(part) is list and len(part) == 3 * k
+                        if not given:
+                            if part is not None and not (type(part) is list and not part):
+                                return None
+                            parts[i] = zeros[i]
+                        flags.append(given)
+                    face, left, right = parts
+                    has.append(tuple(flags))
                 else:
+                    has.append(_ALL_PARTS)
+                at = len(rows) * row_bytes
+                if at + row_bytes > out.nbytes:
+                    out = np.concatenate([out, np.empty_like(out)])
+                try:  # the float (or int) objects to float64: PyFloat_AsDouble, as numpy's conversion does
+                    pack(out, at, *body, *face, *left, *right)
+                except (struct.error, OverflowError):  # a string, a null, a list...: the reference decides
                     return None
-            has.append(tuple(flags))
-            rows.append(row)
-            count += 1
-        n_people[row] = count
-        if len(vals) >= _CHUNK_VALUES:
-            chunk = _to_array(vals)
-            if chunk is None:
-                return None
-            chunks.append(chunk)
-            vals = []
-    if vals:
-        chunk = _to_array(vals)
-        if chunk is None:
-            return None
-        chunks.append(chunk)
+                rows.append(row)
+                count += 1
+            counts.append(count)
+    finally:
+        os.close(dfd)
     n_body = (nb3 or 0) // 3
     width = n_body + _EXTRA
-    a = np.concatenate(chunks).reshape(-1, width, 3) if chunks else np.zeros((0, width, 3))
+    a = out[:len(rows) * 3 * width].reshape(-1, width, 3)
+    if not np.isfinite(a).all():
+        return None
+    file_rows = np.array([n for n, _ in names], dtype=np.int64) - first
+    n_people = np.zeros(t, dtype=np.int64)
+    n_people[file_rows] = counts
+    present = np.zeros(t, dtype=bool)
+    present[file_rows] = True
     has_arr = np.array(has, dtype=bool).reshape(-1, 3)
     return a, has_arr, np.array(rows, dtype=np.int64), n_people, present, n_body or None, hashes
 
 
-def _to_array(vals: list) -> np.ndarray | None:
-    try:  # fromiter: a quarter faster than np.array on a flat list of floats
-        a = np.fromiter(vals, dtype=np.float64, count=len(vals))
-    except (TypeError, ValueError, OverflowError):
-        return None
-    if a.ndim != 1 or not np.isfinite(a).all():
-        return None
-    return a
-
-
 def _coordinates(a: np.ndarray, rows: np.ndarray, t: int) -> str | None:
-    """openpose.detect_coordinates on the whole video; None where it would raise."""
+    """openpose.detect_coordinates on the whole video; None where it would raise. The reference's range is
+    the largest |x| or |y| and the smallest x or y over the seen points (maxima and minima are exact in any
+    order); its mixed-folder error needs a frame of 3 or more seen points, none beyond UNIT_MAX."""
     seen = _seen(a)
-    if not seen.any():
-        return "pixels"
     x, y = a[..., 0], a[..., 1]
-    big = np.where(seen, np.maximum(np.abs(x), np.abs(y)), -np.inf).max(axis=1)  # max of maxima: exact
-    small = np.where(seen, np.minimum(x, y), np.inf).min(axis=1)
-    count = seen.sum(axis=1)
-    fmax = np.full(t, -np.inf)
-    fmin = np.full(t, np.inf)
-    np.maximum.at(fmax, rows, big)
-    np.minimum.at(fmin, rows, small)
-    fcount = np.bincount(rows, weights=count, minlength=t)
-    valid = fcount > 0
-    lo, hi = float(fmin[valid].min()), max(0.0, float(fmax[valid].max()))
+    m = np.maximum(np.abs(x), np.abs(y))
+    hi = max(0.0, float(m.max(where=seen, initial=-np.inf)))
     if hi == 0.0:
-        return "pixels"
+        return "pixels"  # nobody detected
     if hi > UNIT_MAX:
-        if (valid & (fmax <= UNIT_MAX) & (fcount >= 3)).any():
+        fcount = np.bincount(rows, weights=seen.sum(axis=1), minlength=t)
+        fover = np.bincount(rows, weights=(seen & (m > UNIT_MAX)).any(axis=1), minlength=t)
+        if ((fcount >= 3) & (fover == 0)).any():
             return None  # some frames normalised, others in pixels: the reference names the frames
         return "pixels"
+    lo = float(np.minimum(x, y).min(where=seen, initial=np.inf))
     return "signed" if lo < 0 else "unit"
 
 
