@@ -7,8 +7,10 @@ from dataclasses import replace
 
 import numpy as np
 
+from tgt_dataset.artifacts import artifact_writer
+from tgt_dataset.corpus import segments_frame, write_corpus
 from tgt_dataset.records import PoseSequence, WordTiming
-from tgt_dataset.testing import tiny_corpus_data, with_streams, write_corpus_artifact
+from tgt_dataset.testing import tiny_corpus_data, with_streams
 from tgt_dataset.validate import validate_artifact
 
 
@@ -18,9 +20,10 @@ def _corpus(path, seq, words=None, fps=None):
     data = with_streams(tiny_corpus_data(videos=1, streams=()), {"2d": seq})
     if words is not None:
         data.segments[0] = replace(data.segments[0], words=tuple(words))
-    if fps:
-        data.fps[data.segments[0].id] = fps
-    write_corpus_artifact(path, data)
+    with artifact_writer(path, "test") as w:
+        write_corpus(w, data)
+        if fps:  # the segments table declares another rate than the stream's
+            w.write_table("segments", segments_frame(data.segments, data.poses, {data.segments[0].id: fps}))
 
 
 def test_zeros_unknown_skeleton_confidence_order_and_fps(tmp_path):
