@@ -89,3 +89,29 @@ def test_torch_loader(corpus, tmp_path):
     batch = collate_padded([ds[0], ds[1]])
     assert batch["pose"].shape[0] == 2 and batch["mask"].any()
     np.testing.assert_array_equal(batch["label"].numpy(), [0, 1])
+
+
+def test_a_release_of_an_overlay_needs_nothing_outside_it(corpus, tmp_path):
+    """An annotated corpus is an overlay on its input: the release writes the chain out as one corpus, with the
+    overlay stage's own files, and the workspace may go."""
+    import shutil
+
+    from tgt_dataset.artifacts import artifact_writer
+    from tgt_dataset.corpus import PARENT_FILE, gestures_frame, write_overlay
+
+    base = tmp_path / "work" / "corpus"
+    shutil.copytree(corpus, base)
+    parent = read_corpus(base)
+    with artifact_writer(tmp_path / "work" / "annotated", "annotate_aggregate") as w:
+        write_overlay(w, parent)
+        w.write_table("gestures", gestures_frame(parent.gestures()[:2]))
+        w.write_json("agreement.json", {"gesture": {"fleiss_kappa": 0.5}})
+    out = make(tmp_path / "work" / "annotated", tmp_path / "rel")
+    streams = {s: parent.streams(s) for s in parent.segment_ids}
+    shutil.rmtree(tmp_path / "work")
+    flat = out / "artifacts" / "corpus"
+    assert not (flat / PARENT_FILE).exists() and (flat / "agreement.json").is_file()
+    c = read_corpus(flat)
+    assert len(c.gestures()) == 2 and c.segment_ids == list(streams)
+    assert {s: c.streams(s) for s in c.segment_ids} == streams and all(streams.values())
+    assert verify_release(out) == []

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..artifacts import artifact_writer, read_stage
-from ..corpus import Corpus, read_corpus, write_standalone
+from ..corpus import PARENT_FILE, Corpus, read_corpus, write_standalone
 from ..errors import TgtError
 from ..provenance import package_versions, sha256_file, sha256_input
 from ..records import GESTURE_TYPES
@@ -125,11 +125,14 @@ def _copy_artifact(src: Path, dst: Path) -> dict:
 
 def _copy_corpus(corpus: Corpus, dst: Path) -> dict:
     """The corpus as one standalone artifact: an overlay (a lifted or annotated corpus that reads its parents)
-    is written out whole, so the release needs nothing outside it."""
+    is written out whole, with the files of its own stage, so the release needs nothing outside it."""
     if corpus.parent is None:
         return _copy_artifact(corpus.path, dst)
     with artifact_writer(dst, "release_corpus", inputs={"corpus": corpus.path}, config={}) as w:
         write_standalone(w, corpus)
+        for rel in sorted(corpus.stage["files"]):  # the overlay's own other files (consensus tables, agreement)
+            if rel != PARENT_FILE and not rel.startswith("poses/") and not (w.path / rel).exists():
+                shutil.copyfile(corpus.path / rel, w.file(rel))
     return {"path": dst.name, "sha256": sha256_input(corpus.path), "stage": corpus.stage.get("stage", ""),
             "git_commit": corpus.stage.get("git_commit", ""), "read_through": [str(d) for d in corpus.chain]}
 
