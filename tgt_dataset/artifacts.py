@@ -39,14 +39,22 @@ def save_npz(path, arrays: dict[str, np.ndarray]) -> None:
             zf.writestr(info, buf.getvalue())
 
 
-def load_npz(path) -> dict[str, np.ndarray]:
+@contextmanager
+def open_npz(path):
+    """np.load of an npz file (members are read on demand), its errors named with the file."""
     try:
         with np.load(path, allow_pickle=False) as z:
-            return {k: z[k] for k in z.files}
+            yield z
     except FileNotFoundError:
         raise InputError(path, "file is missing")
     except (ValueError, OSError, zipfile.BadZipFile, EOFError) as e:
         raise InputError(path, f"not a readable npz file ({e})")
+
+
+def load_npz(path, keep=None) -> dict[str, np.ndarray]:
+    """The arrays of an npz file; with `keep`, only the keys it accepts (the others are never read)."""
+    with open_npz(path) as z:
+        return {k: z[k] for k in z.files if keep is None or keep(k)}
 
 
 def write_json(path, obj) -> None:

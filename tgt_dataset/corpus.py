@@ -25,8 +25,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .artifacts import ArtifactWriter, read_stage, read_table
+from .artifacts import ArtifactWriter, load_npz, open_npz, read_stage, read_table
 from .errors import InputError, TgtError
+from .input_guard import sniff_text
 from .provenance import sha256_input
 from .records import GESTURE_TYPES, GestureAnnotation, PoseSequence, Segment, WordTiming
 
@@ -99,25 +100,13 @@ class PoseSource:
 
 
 def _shard_arrays(path, keep=None) -> dict[str, np.ndarray]:
-    """The arrays of one npz shard, only the streams `keep` accepts (np.load reads members on demand, so
-    one stream loads without the others)."""
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            return {k: z[k] for k in z.files if keep is None or keep(k.split("__")[0])}
-    except FileNotFoundError:
-        raise InputError(path, "file is missing")
-    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as e:
-        raise InputError(path, f"not a readable npz file ({e})")
+    """The arrays of one npz shard, only those of the streams `keep` accepts."""
+    return load_npz(path, None if keep is None else (lambda key: keep(key.split("__")[0])))
 
 
 def _shard_streams(path) -> list[str]:
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            return sorted({k.split("__")[0] for k in z.files})
-    except FileNotFoundError:
-        raise InputError(path, "file is missing")
-    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as e:
-        raise InputError(path, f"not a readable npz file ({e})")
+    with open_npz(path) as z:
+        return sorted({k.split("__")[0] for k in z.files})
 
 
 @dataclass(frozen=True)
@@ -187,20 +176,31 @@ def read_stream(sources, stream: str) -> PoseSequence:
     return seq
 
 
+def _parent_record(path: Path) -> dict | None:
+    """An overlay's parent.json, checked (None for a corpus that is not an overlay): the file, the parent's
+    folder where it is found (None when missing), the candidates tried, its manifest digest, the renames."""
+    f = path / PARENT_FILE
+    if not f.is_file():
+        return None
+    sniff_text(f, "stage_json", expect=r"\{", what="an overlay's parent.json")  # size cap, a JSON object
+    try:
+        info = json.loads(f.read_text())
+        candidates = [(path / str(info["path"])).resolve(), Path(str(info["absolute_path"]))]
+        record = {"file": f, "candidates": candidates, "sha256": str(info["sha256"]),
+                  "renamed": {str(k): str(v) for k, v in dict(info.get("renamed") or {}).items()}}
+    except (ValueError, KeyError, TypeError, AttributeError) as e:
+        raise InputError(f, f"not an overlay's parent record ({e})") from None
+    record["found"] = next((c for c in candidates if (c / "_stage.json").is_file()), None)
+    return record
+
+
 def chain_dirs(path) -> list[Path]:
     """A corpus folder and its parents' (base last), from the parent records alone (no table is read)."""
     out, p = [], Path(path)
     while p is not None and p not in out:
         out.append(p)
-        f = p / PARENT_FILE
-        if not f.is_file():
-            break
-        try:
-            info = json.loads(f.read_text())
-            cands = [(p / str(info["path"])).resolve(), Path(str(info["absolute_path"]))]
-        except (ValueError, KeyError, TypeError) as e:
-            raise InputError(f, f"not an overlay's parent record ({e})") from None
-        p = next((c for c in cands if (c / "_stage.json").is_file()), None)
+        record = _parent_record(p)
+        p = record["found"] if record else None
     return out
 
 
@@ -329,27 +329,21 @@ def check_out_not_in_chain(out, corpus) -> None:
 
 
 def _open_parent(path: Path):
-    """The parent Corpus of an overlay at `path` (None for a corpus that is not one), checked unchanged."""
-    f = path / PARENT_FILE
-    if not f.is_file():
+    """The parent Corpus of an overlay at `path` and its renames ((None, {}) for a corpus that is not one),
+    checked unchanged."""
+    record = _parent_record(path)
+    if record is None:
         return None, {}
-    try:
-        info = json.loads(f.read_text())
-        rel, absolute, digest = str(info["path"]), str(info["absolute_path"]), str(info["sha256"])
-        renamed = {str(k): str(v) for k, v in dict(info.get("renamed") or {}).items()}
-    except (ValueError, KeyError, TypeError) as e:
-        raise InputError(f, f"not an overlay's parent record ({e})") from None
-    candidates = [(path / rel).resolve(), Path(absolute)]
-    found = next((c for c in candidates if (c / "_stage.json").is_file()), None)
+    f, found, digest = record["file"], record["found"], record["sha256"]
     if found is None:
-        raise InputError(f, f"this corpus is an overlay on {candidates[0]}, which is missing (it stores only what "
-                            "its stage added; the rest is read from that parent): restore the parent or rerun "
-                            "the stage")
+        raise InputError(f, f"this corpus is an overlay on {record['candidates'][0]}, which is missing (it stores "
+                            "only what its stage added; the rest is read from that parent): restore the parent or "
+                            "rerun the stage")
     now = sha256_input(found)
     if now != digest:
         raise InputError(f, f"the parent corpus {found} changed after this overlay was written (manifest sha256 "
                             f"{digest[:12]}..., now {now[:12]}...): rerun the stage that wrote {path}")
-    return Corpus(found), renamed
+    return Corpus(found), record["renamed"]
 
 
 class Corpus:

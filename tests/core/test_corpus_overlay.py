@@ -183,3 +183,12 @@ def test_a_pose_ref_names_the_stored_stream_without_reading_it(tmp_path):
     assert own.path.endswith("corpus3d/poses/a.npz") and (own.load().positions == 2.0).all()
     with pytest.raises(TgtError, match="no pose stream '3d_input'"):
         lifted.pose_ref("b", "3d_input")
+
+
+@pytest.mark.parametrize("text", ["not json", '{"path": "../corpus"}', "[1, 2]"])
+def test_a_broken_parent_record_names_its_file(tmp_path, text):
+    base = _base(tmp_path / "corpus")
+    _lift_overlay(base, tmp_path / "corpus3d")
+    (tmp_path / "corpus3d" / PARENT_FILE).write_text(text)
+    with pytest.raises(InputError, match=r"corpus3d/parent\.json"):
+        read_corpus(tmp_path / "corpus3d")
