@@ -82,7 +82,7 @@ def ingest(source: str, input_path, out, params: IngestParams, *, workers: int =
             else:
                 fn = partial(run_job, params=params, out_dir=str(w.path))
             results = []
-            hashes = _HashFold(input_path)
+            hashes = _HashSpill(input_path, w.path / ".input-hashes")
             # closing(): on an error the workers are stopped before the temporary folder is removed, so no
             # worker writes into it afterwards
             with closing(iter_videos(fn, jobs, workers, desc=f"ingest {source}", executor=executor,
@@ -97,7 +97,8 @@ def ingest(source: str, input_path, out, params: IngestParams, *, workers: int =
                     hashes.add(r)
                     results.append(r)
             summary = _write(w, results, source, input_path, params)
-            digest = folder_sha256(input_path, hashes.known)
+            digest = folder_sha256(input_path, hashes)
+            shutil.rmtree(hashes.scratch)
             if digest is not None:
                 w.input_sha256["input"] = digest
     return summary
@@ -147,57 +148,79 @@ def _link_entry(entry: Path, dest: Path) -> None:
                 shutil.copyfile(f, target)
 
 
-class _HashFold:
-    """The workers' file hashes, keyed by path relative to the input folder, taken out of each result as it
-    arrives (the result keeps none): the driver holds one copy of them, not one in the results and another
-    in the digest's table."""
+class _HashSpill:
+    """The workers' file hashes, moved out of each result as it arrives into a scratch folder (one file per input
+    folder, records `name NUL sha256 NUL`), so the driver keeps none of them in memory: its size is bounded by
+    one video however many files the input has (TED: 9.5 M frame files). `folder(prefix)` reads one input
+    folder's hashes back when the digest's walk reaches it."""
 
-    def __init__(self, input_path):
+    def __init__(self, input_path, scratch: Path):
         self.root = os.path.abspath(input_path)
-        self.known: dict[str, str] = {}
+        self.scratch = Path(scratch)
+        self.scratch.mkdir()
+
+    def _spill(self, prefix: str) -> Path:
+        return self.scratch / (hashlib.sha1(os.fsencode(prefix)).hexdigest() + ".hashes")
 
     def add(self, r) -> None:
         for folder, files in r.input_sha256.items():
             rel = os.path.relpath(os.path.abspath(folder), self.root)
+            if rel == ".." or rel.startswith(".." + os.sep):
+                continue  # a file outside the input folder (words, audio given elsewhere): not in its digest
             prefix = "" if rel == "." else rel.replace(os.sep, "/") + "/"
-            for name, digest in files.items():
-                self.known[prefix + name] = digest
+            with open(self._spill(prefix), "ab") as f:
+                f.write(b"".join(os.fsencode(name) + b"\0" + digest.encode() + b"\0"
+                                 for name, digest in files.items()))
         r.input_sha256 = {}
 
+    def folder(self, prefix: str) -> dict[str, str]:
+        try:
+            parts = self._spill(prefix).read_bytes().split(b"\0")
+        except FileNotFoundError:
+            return {}
+        return {os.fsdecode(parts[i]): parts[i + 1].decode() for i in range(0, len(parts) - 1, 2)}
 
-def folder_sha256(input_path, known: dict) -> str | None:
+
+def folder_sha256(input_path, hashes: _HashSpill) -> str | None:
     """provenance.sha256_input of a plain input folder, reusing the hashes the workers computed while they
-    read the files (`known`: path relative to the folder -> sha256; each file is read once; emptied here);
-    files no worker read are hashed here. None for a file or an artifact input (the artifact writer hashes
-    those as before)."""
+    read the files (each file is read once); files no worker read are hashed here. None for a file or an
+    artifact input (the artifact writer hashes those as before).
+
+    sha256_input is sha256 of json.dumps({file: sha256}, sort_keys=True). The walk yields the files in that
+    sorted order without building the list: siblings sorted by name, a folder's name with its "/", give the
+    full paths' order (a folder's files share its prefix), so memory is bounded by the largest folder."""
     root = os.path.abspath(input_path)
     if not os.path.isdir(root) or os.path.isfile(os.path.join(root, STAGE_FILE)):
         return None
-    keys: list[str] = []
+    h = hashlib.sha256(b"{")
+    dumps = json.dumps
+    block: list[str] = []
+    started = False
+
+    def flush() -> None:
+        nonlocal started
+        if block:
+            h.update(((", " if started else "") + ", ".join(block)).encode())
+            started = True
+            block.clear()
 
     # the same files as provenance.file_manifest: every file under root (symlinks to files followed),
     # symlinked folders not entered; scandir's cached types spare a stat per file
     def walk(folder: str, prefix: str) -> None:
         with os.scandir(folder) as it:
-            entries = list(it)
-        for e in entries:
-            if e.is_dir(follow_symlinks=False):
-                walk(e.path, prefix + e.name + "/")
+            entries = [(e.name + "/" if e.is_dir(follow_symlinks=False) else e.name, e) for e in it]
+        entries.sort(key=lambda pair: pair[0])
+        known = hashes.folder(prefix)
+        for key, e in entries:
+            if key.endswith("/"):
+                walk(e.path, prefix + key)
             elif e.name != STAGE_FILE and e.is_file():
-                keys.append(prefix + e.name)
+                block.append(f"{dumps(prefix + e.name)}: {dumps(known.pop(e.name, None) or sha256_file(e.path))}")
+                if len(block) >= 4096:
+                    flush()
 
     walk(root, "")
-    # sha256 of json.dumps({file: sha256}, sort_keys=True), fed to the hash a block of files at a time instead
-    # of building the table and its text (both as large as the file list)
-    h = hashlib.sha256(b"{")
-    keys.sort()
-    dumps = json.dumps
-    for lo in range(0, len(keys), 4096):
-        block = []
-        for key in keys[lo:lo + 4096]:
-            digest = known.pop(key, None) or sha256_file(Path(root) / key)
-            block.append(f"{dumps(key)}: {dumps(digest)}")
-        h.update(((", " if lo else "") + ", ".join(block)).encode())
+    flush()
     h.update(b"}")
     return h.hexdigest()
 
