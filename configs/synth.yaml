@@ -16,6 +16,7 @@ voice: en-us                # TTS voice; rate and pitch are the speaker's
 video: false                # also write video/<video>.mp4 stick-figure videos (opencv, slow)
 video_scale: 0.5            # stick-figure video size relative to 1280x720
 lexicon: all                # concept words: all = the core synonyms (default; corpora as before) | train | heldout = one half of the rich lexicon (tgt_dataset/synth/lexicon_words.json, disjoint concept words) | full = both halves
+ordinary: shared            # ordinary words: shared (default, every lexicon) | new = the content words (nouns, adjectives, verbs) replaced by others no shared corpus has (lexicon_words.json, ordinary_new)
 progress: true              # progress bar over talks (tqdm, only on a terminal)
 executor: local             # local: process pool of `workers` | ray: Ray tasks (docs/executor.md); same bytes either way
 ray_address: null           # executor=ray: join this running cluster; null starts a local Ray of `workers` CPUs

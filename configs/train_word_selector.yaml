@@ -12,6 +12,7 @@ weight_decay: 0.01                 # AdamW weight decay
 patience: 4                        # stop after this many epochs without a better validation score (0: run all epochs)
 class_weights: none                # none: plain BCE as in the paper; balanced: positive weight = negatives / positives
 max_tokens: 256                    # longest sub-token sequence per forward pass; longer texts are cut into chunks
+head_layers: [0, -1]               # frozen: encoder layers the word head reads (0: the embedding layer, -1: the last)
 texts: with_remark                 # with_remark: texts with an Imagistic gesture's representative words (the authors'); all
 threshold: auto                    # auto: the score threshold with the best validation F1; or a number in (0, 1)
 sources: []                        # keep gestures whose source starts with one of these; [] = all

@@ -34,7 +34,7 @@ log = logging.getLogger(__name__)
 
 MODE_DEFAULTS = {"frozen": {"epochs": 15, "lr": 1e-3, "batch_size": 32},
                  "finetune": {"epochs": 3, "lr": 3e-5, "batch_size": 16}}
-HEAD_LAYERS = (0, -1)  # word head features: the embedding layer's output and the last layer
+HEAD_LAYERS = (0, -1)  # word head features by default: the embedding layer's output and the last layer
 TOKEN_HEAD_BATCH = 1024  # words per step for the linear token head (frozen mode)
 
 
@@ -49,6 +49,8 @@ class TrainSettings:
     warmup: float = 0.1  # fine-tune: fraction of steps of linear warm-up
     head_hidden: int = 64  # frozen: GRU units per direction of the word head
     head_dropout: float = 0.3  # frozen: dropout on the word head's input and output
+    head_layers: tuple[int, ...] = HEAD_LAYERS  # frozen: encoder layers the word head reads (0: embeddings; the
+    # last one listed also feeds the linear token head)
     patience: int = 4  # stop after this many epochs without a better validation score (0: never)
     max_tokens: int = 256
     encode_batch: int = 32
@@ -61,8 +63,12 @@ class TrainSettings:
             raise TgtError(f"mode={self.mode!r}; expected frozen or finetune")
         if self.class_weights not in ("balanced", "none"):
             raise TgtError(f"class_weights={self.class_weights!r}; expected balanced or none")
+        layers = tuple(int(k) for k in self.head_layers)
+        if not layers or len(set(layers)) != len(layers):
+            raise TgtError(f"head_layers={list(self.head_layers)!r}; expected distinct encoder layer numbers, "
+                           "e.g. [0, -1] (0: the embedding layer, -1: the last)")
         d = MODE_DEFAULTS[self.mode]
-        return replace(self, **{k: (d[k] if getattr(self, k) is None else type(d[k])(getattr(self, k))) for k in d})
+        return replace(self, head_layers=layers, **{k: (d[k] if getattr(self, k) is None else type(d[k])(getattr(self, k))) for k in d})
 
 
 @dataclass
@@ -149,7 +155,7 @@ def train_frozen(model: BertWordTagger, tokenizer, task: str, train_words: list[
                                   val_targets, weights, s, windows)
         t2 = time.perf_counter()
         torch.manual_seed(s.seed)  # the word head does not depend on how long the token head trained
-        head = WordHead(2 * d, model.config.num_labels, s.head_hidden, s.head_dropout).to(s.device)
+        head = WordHead(len(s.head_layers) * d, model.config.num_labels, s.head_hidden, s.head_dropout).to(s.device)
         word = _train_word_head(head, task, ftrain, train_targets, fval, val_targets, weights, s, windows)
     model.eval()
     word.seconds = {"encode": t1 - t0, "train": time.perf_counter() - t2, "token_head": t2 - t1}
@@ -247,11 +253,11 @@ def _cached_features(encoder, words, cache, s, desc) -> list[np.ndarray]:
     words only, so the words are the key."""
     if cache is None:
         return [f.astype(np.float16) for f in
-                encode_word_lists(words, encoder, s.encode_batch, s.progress, desc, HEAD_LAYERS)]
+                encode_word_lists(words, encoder, s.encode_batch, s.progress, desc, s.head_layers)]
     keys = [tuple(w) for w in words]
     todo = sorted({k for k in keys if k not in cache})
     if todo:
-        feats = encode_word_lists([list(k) for k in todo], encoder, s.encode_batch, s.progress, desc, HEAD_LAYERS)
+        feats = encode_word_lists([list(k) for k in todo], encoder, s.encode_batch, s.progress, desc, s.head_layers)
         for k, f in zip(todo, feats):
             cache[k] = f.astype(np.float16)
     return [cache[k] for k in keys]

@@ -43,6 +43,7 @@ class TextModelOptions(Common):
     patience: int = 4
     class_weights: str = "balanced"
     max_tokens: int = 256
+    head_layers: tuple[int, ...] = (0, -1)
     sources: tuple[str, ...] = ()
     split: SplitOptions = SplitOptions()
     progress: bool = True
@@ -69,7 +70,8 @@ class SelectorOptions(TextModelOptions):
 
 def _settings(o: TextModelOptions) -> TrainSettings:
     return TrainSettings(mode=o.mode, epochs=o.epochs, lr=o.lr, batch_size=o.batch_size, weight_decay=o.weight_decay,
-                         patience=o.patience, class_weights=o.class_weights, max_tokens=o.max_tokens, seed=o.seed,
+                         patience=o.patience, class_weights=o.class_weights, max_tokens=o.max_tokens,
+                         head_layers=o.head_layers, seed=o.seed,
                          device=resolve_device(o.device), progress=o.progress).resolved()
 
 

@@ -27,7 +27,7 @@ from tgt_dataset.text.word_probs import smooth_probs
 
 from .augment import Augmentation, augment
 from .data import IGNORE, LABELS, TextExample, assign_splits, examples_from_corpus, split_counts
-from .loop import HEAD_LAYERS, TrainResult, TrainSettings, train_finetune, train_frozen
+from .loop import TrainResult, TrainSettings, train_finetune, train_frozen
 from .metrics import classification_metrics, labelled, plot_confusion, plot_curves
 from .model import BertWordTagger, build_model
 
@@ -96,7 +96,7 @@ def fit(task: str, model, tok, train_words, frozen_targets, finetune_targets, va
         return Fitted(model, tok, r)
     head, word, token = train_frozen(model, tok, task, train_words, frozen_targets, val_words, val_targets, s,
                                      windows, feature_cache)
-    model.config.word_head = word_head_spec(HEAD_LAYERS, 2 * model.config.hidden_size, s.head_hidden, s.head_dropout)
+    model.config.word_head = word_head_spec(s.head_layers, len(s.head_layers) * model.config.hidden_size, s.head_hidden, s.head_dropout)
     model.config.smoothing_window = word.best_window
     model.config.token_head_smoothing_window = token.best_window
     return Fitted(model, tok, word, head, token)

@@ -103,3 +103,39 @@ def test_a_bad_lexicon_file_fails_in_one_line_naming_it(tmp_path):
     p.write_text("{not json")
     with pytest.raises(TgtError, match=r"lex\.json: cannot read"):
         lexicon.load_concepts(p)
+
+
+def test_ordinary_new_table_is_real_disjoint_and_keeps_articles():
+    table = lexicon.ORDINARY_NEW
+    ordinary, concept = lexicon.ordinary_words(), set(lexicon.SYNONYM_TO_CONCEPT)
+    assert len(table) >= 150 and len(set(table.values())) == len(table)  # one new word each
+    assert set(table) <= ordinary
+    assert not set(table.values()) & ordinary and not set(table.values()) & concept
+    assert all(v.isalpha() and v == v.lower() for v in table.values())
+    for w in lexicon.NOUNS + lexicon.ADJECTIVES:  # "a"/"an" was chosen for the old word
+        assert (w[0] in "aeiou") == (table[w][0] in "aeiou"), w
+    # words that also occur in fillers or the grammar's fixed phrases stay
+    assert not {"imagine", "move", "we", "really", "the"} & set(table)
+
+
+@pytest.mark.parametrize("lex", ["all", "heldout"])
+def test_ordinary_new_changes_only_content_words_and_draws_the_same(lex):
+    for seed in range(8):
+        shared = grammar.clip_chunks(np.random.default_rng(seed), 4, 0.7, lex)
+        new = grammar.clip_chunks(np.random.default_rng(seed), 4, 0.7, lex, "new")
+        assert [(c.kind, c.concept, c.rep, len(c.tokens)) for c in shared] == \
+               [(c.kind, c.concept, c.rep, len(c.tokens)) for c in new]
+        changed = 0
+        for a, b in zip(shared, new):
+            for i, (x, y) in enumerate(zip(a.tokens, b.tokens)):
+                core = x.rstrip(",.:?!").lower()
+                if a.kind == "F" or i in a.rep or core not in lexicon.ORDINARY_NEW:
+                    assert x == y
+                else:
+                    changed += 1
+                    assert y.lower().rstrip(",.:?!") == lexicon.ORDINARY_NEW[core]
+                    assert y[0].isupper() == x[0].isupper() and y[len(y.rstrip(",.:?!")):] == x[len(x.rstrip(",.:?!")):]
+        assert changed > 0
+    with pytest.raises(TgtError, match="ordinary must be one of"):
+        make_config(ordinary="fresh")
+    assert "ordinary" not in make_config().to_json() and make_config(ordinary="new").to_json()["ordinary"] == "new"

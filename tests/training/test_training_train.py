@@ -103,3 +103,23 @@ def test_unlabelled_words_are_left_out(corpus_writer, tmp_path):
     counts = m["train_label_counts"]
     assert sum(counts.values()) < n_words  # the "like" between spans is not counted as any type
     assert np.isfinite(m["history"][-1]["train_loss"])
+
+
+def test_the_word_head_reads_the_layers_asked_for(training_corpus, tmp_path):
+    """head_layers: which encoder layers the frozen word head reads; the folder records them and prediction
+    pools the same ones (a head of one layer has half the input width of the default two)."""
+    s = train_word_selector(training_corpus, tmp_path / "sel", encoder="tiny",
+                            settings=TrainSettings(epochs=3, progress=False, head_layers=(1, -1)))
+    cfg = json.loads((tmp_path / "sel" / "config.json").read_text())
+    assert cfg["word_head"]["layers"] == [1, -1] and cfg["word_head"]["dim_in"] == 64
+    sel = load_word_selector(tmp_path / "sel")
+    assert sel.head_layers == (1, -1)
+    scores = sel.score_texts([["a", "big", "ball"]])[0]
+    assert scores.shape == (3,) and np.all((scores >= 0) & (scores <= 1))
+    assert s["test"]["average_precision"] > 0
+    one = train_classifier(training_corpus, tmp_path / "clf", encoder="tiny",
+                           settings=TrainSettings(epochs=2, progress=False, head_layers=(-1,)))
+    assert json.loads((tmp_path / "clf" / "config.json").read_text())["word_head"]["dim_in"] == 32
+    assert one["test"]["window"]["n_words"] > 0
+    with pytest.raises(TgtError, match="head_layers"):
+        TrainSettings(head_layers=()).resolved()

@@ -97,6 +97,9 @@ class SynthConfig:
     # concept words: all = the core synonyms (the corpus of before the lexicon split); train | heldout = one
     # half of the rich lexicon (lexicon_words.json); full = both halves
     lexicon: str = "all"
+    # ordinary words: shared = the grammar's (every lexicon); new = its content words replaced by others no
+    # shared corpus has (lexicon_words.json, ordinary_new): a talk whose new words are not all concept words
+    ordinary: str = "shared"
     motion: MotionConfig = field(default_factory=MotionConfig)
     camera: CameraConfig = field(default_factory=CameraConfig)
     detector: DetectorConfig = field(default_factory=DetectorConfig)
@@ -106,6 +109,8 @@ class SynthConfig:
         d = asdict(self)
         if d["lexicon"] == "all":  # the default leaves the recorded config (and so the bytes) as before
             del d["lexicon"]
+        if d["ordinary"] == "shared":
+            del d["ordinary"]
         return d
 
 
@@ -122,6 +127,10 @@ def make_config(**values) -> SynthConfig:
 
     if cfg.lexicon not in LEXICONS:
         raise TgtError(f"synth config: lexicon must be one of {', '.join(LEXICONS)}, got {cfg.lexicon!r}")
+    from .lexicon import ORDINARIES
+
+    if cfg.ordinary not in ORDINARIES:
+        raise TgtError(f"synth config: ordinary must be one of {', '.join(ORDINARIES)}, got {cfg.ordinary!r}")
     if cfg.fps != 25.0:
         raise TgtError("synth config: fps must be 25 (the TED videos' rate the formats assume)")
     a, b = cfg.crowd.assignments

@@ -199,7 +199,21 @@ def concept_clause(rng, concept: L.Concept, lexicon: str = "all") -> list[Chunk]
     return [Chunk(subj + [verb], "C"), Chunk([s], "I", concept.name, [0])]
 
 
-def sentence(rng, p_concept: float, lexicon: str = "all") -> list[Chunk]:
+def new_ordinary_words(chunks: list[Chunk]) -> None:
+    """ordinary=new: every ordinary content word of the content and concept chunks (never a representative word,
+    never a filler chunk's) replaced in place by its counterpart in lexicon.ORDINARY_NEW; trailing punctuation
+    is kept. It draws nothing, so a corpus differs from its ordinary=shared twin in these words only."""
+    for c in chunks:
+        if c.kind == "F":
+            continue
+        rep = {r % len(c.tokens) for r in c.rep}
+        for i, t in enumerate(c.tokens):
+            core = t.rstrip(",.:?!")
+            if i not in rep and core in L.ORDINARY_NEW:
+                c.tokens[i] = L.ORDINARY_NEW[core] + t[len(core):]
+
+
+def sentence(rng, p_concept: float, lexicon: str = "all", ordinary: str = "shared") -> list[Chunk]:
     """One sentence as chunks; capitalised and punctuated."""
     if rng.random() < 0.1:
         chunks = [Chunk(_pick(rng, L.FILLER_SENTENCES).split(), "F")]
@@ -219,6 +233,8 @@ def sentence(rng, p_concept: float, lexicon: str = "all") -> list[Chunk]:
                 chunks.append(content_chunk(rng))
         if rng.random() < 0.2:
             chunks.append(Chunk(_toks(_pick(rng, L.TAILS)), "C"))
+    if ordinary == "new":
+        new_ordinary_words(chunks)
     first = chunks[0].tokens
     first[0] = first[0][0].upper() + first[0][1:]
     last = chunks[-1].tokens
@@ -229,10 +245,11 @@ def sentence(rng, p_concept: float, lexicon: str = "all") -> list[Chunk]:
     return chunks
 
 
-def clip_chunks(rng, n_sentences: int, p_concept: float, lexicon: str = "all") -> list[Chunk]:
+def clip_chunks(rng, n_sentences: int, p_concept: float, lexicon: str = "all",
+                ordinary: str = "shared") -> list[Chunk]:
     out: list[Chunk] = []
     for _ in range(n_sentences):
-        out += sentence(rng, p_concept, lexicon)
+        out += sentence(rng, p_concept, lexicon, ordinary)
     for c in out:  # normalise negative rep indices
         c.rep = [i % len(c.tokens) for i in c.rep]
     return out

@@ -137,7 +137,24 @@ def concept_words(lexicon: str = "all") -> dict[str, set[str]]:
     return {c.name: set().union(*(l.forms() for l in lexicon_lemmas(c, lexicon))) for c in CONCEPTS}
 
 
+def load_ordinary_new(path=None) -> dict[str, str]:
+    """`ordinary_new` of the lexicon file: ordinary content word -> its replacement for `ordinary=new` corpora."""
+    where = str(path) if path else f"tgt_dataset/synth/{LEXICON_FILE}"
+    try:
+        text = open(path, encoding="utf-8").read() if path else \
+            resources.files(__package__).joinpath(LEXICON_FILE).read_text(encoding="utf-8")
+        table = json.loads(text).get("ordinary_new")
+    except (OSError, ValueError, AttributeError) as e:
+        raise TgtError(f"{where}: cannot read the lexicon ({e})") from None
+    if not isinstance(table, dict) or not all(isinstance(k, str) and isinstance(v, str) for k, v in table.items()):
+        raise TgtError(f"{where}: ordinary_new must be an object of word -> word")
+    return dict(table)
+
+
 CONCEPTS: tuple[Concept, ...] = load_concepts()
+# ordinary=shared: the grammar's ordinary words; new: its content words replaced by ORDINARY_NEW's
+ORDINARIES = ("shared", "new")
+ORDINARY_NEW: dict[str, str] = load_ordinary_new()
 CONCEPT_BY_NAME = {c.name: c for c in CONCEPTS}
 # every word that can represent a concept in any lexicon (core words and all forms of the rich lexicon)
 SYNONYM_TO_CONCEPT = {s: c.name for c in CONCEPTS for s in c.synonyms}

@@ -94,7 +94,8 @@ def generate_talk(index: int, cfg: SynthConfig) -> Talk:
     sr = None
     lo, hi = cfg.sentences_per_clip
     for k in range(cfg.clips_per_talk):
-        chunks = clip_chunks(r_text, int(r_text.integers(lo, hi + 1)), cfg.motion.p_concept, cfg.lexicon)
+        chunks = clip_chunks(r_text, int(r_text.integers(lo, hi + 1)), cfg.motion.p_concept, cfg.lexicon,
+                             cfg.ordinary)
         tokens = [t for c in chunks for t in c.tokens]
         speech = tts.synthesize(" ".join(tokens))
         if len(speech.words) != len(tokens):  # the TTS promises one timing per token
