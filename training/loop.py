@@ -136,6 +136,10 @@ def train_frozen(model: BertWordTagger, tokenizer, task: str, train_words: list[
     -> (word head, its TrainResult, the token head's TrainResult). feature_cache (words tuple -> float16
     features) lets several trainings with the same encoder share encodings."""
     s = settings.resolved()
+    n_layers = model.config.num_hidden_layers
+    if any(not -(n_layers + 1) <= k <= n_layers for k in s.head_layers):
+        raise TgtError(f"head_layers={list(s.head_layers)}: this encoder has layers 0 (embeddings) to {n_layers} "
+                       f"(or -1 to -{n_layers + 1} from the last)")
     torch.manual_seed(s.seed)
     model.to(s.device)
     t0 = time.perf_counter()

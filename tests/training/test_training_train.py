@@ -123,3 +123,7 @@ def test_the_word_head_reads_the_layers_asked_for(training_corpus, tmp_path):
     assert one["test"]["window"]["n_words"] > 0
     with pytest.raises(TgtError, match="head_layers"):
         TrainSettings(head_layers=()).resolved()
+    with pytest.raises(TgtError, match=r"head_layers=\[0, 7\]: this encoder has layers 0 \(embeddings\) to 2"):
+        train_word_selector(training_corpus, tmp_path / "bad", encoder="tiny",
+                            settings=TrainSettings(epochs=1, progress=False, head_layers=(0, 7)))
+    assert not (tmp_path / "bad").exists()
