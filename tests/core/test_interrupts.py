@@ -37,9 +37,16 @@ def openpose_videos(tmp_path_factory):
     return root
 
 
+def _sigint_as_in_a_terminal():
+    """The command gets Ctrl-C's default disposition even when the suite itself was started with SIGINT ignored
+    (a background job of a script, `nohup`): a process that inherits SIG_IGN rightly keeps ignoring it."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start(args, cwd):
     return subprocess.Popen([sys.executable, "-m", "tgt_dataset.cli", *args], cwd=cwd, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=_sigint_as_in_a_terminal)
 
 
 def _wait_for_workers(proc, n, timeout=60.0):
