@@ -139,3 +139,21 @@ def test_ordinary_new_changes_only_content_words_and_draws_the_same(lex):
     with pytest.raises(TgtError, match="ordinary must be one of"):
         make_config(ordinary="fresh")
     assert "ordinary" not in make_config().to_json() and make_config(ordinary="new").to_json()["ordinary"] == "new"
+
+
+def test_a_talk_made_with_ordinary_new_says_the_new_words():
+    """Through the whole talk (grammar, TTS word timings, gesture plans): no shared content word is spoken, the
+    concept words are its ordinary=shared twin's, and every representative word is a concept word. (The gesture
+    spans themselves may differ: the new words take other times to say.)"""
+    from tgt_dataset.synth.talk import gesture_rows, generate_talk, word_rows
+
+    twin, new = (generate_talk(0, make_config(talks=1, clips_per_talk=2, seed=4, lexicon="heldout", ordinary=o))
+                 for o in ("shared", "new"))
+    words = [r["text"].strip(",.:?!").lower() for r in word_rows(new)]
+    shared = [r["text"].strip(",.:?!").lower() for r in word_rows(twin)]
+    assert len(words) == len(shared)
+    assert set(words) & set(lexicon.ORDINARY_NEW.values())
+    assert not set(words) & set(lexicon.ORDINARY_NEW)
+    assert [r["concept"] for r in word_rows(new)] == [r["concept"] for r in word_rows(twin)]
+    reps = [w.strip(",.:?!").lower() for r in gesture_rows(new) for w in r["words"]]
+    assert reps and all(w in lexicon.SYNONYM_TO_CONCEPT for w in reps)
