@@ -49,8 +49,8 @@ class TrainSettings:
     warmup: float = 0.1  # fine-tune: fraction of steps of linear warm-up
     head_hidden: int = 64  # frozen: GRU units per direction of the word head
     head_dropout: float = 0.3  # frozen: dropout on the word head's input and output
-    head_layers: tuple[int, ...] = HEAD_LAYERS  # frozen: encoder layers the word head reads (0: embeddings; the
-    # last one listed also feeds the linear token head)
+    head_layers: tuple[int, ...] = HEAD_LAYERS  # frozen: encoder layers the word head reads (0: embeddings); the
+    # last one listed must be the last layer, which also feeds the linear token head
     patience: int = 4  # stop after this many epochs without a better validation score (0: never)
     max_tokens: int = 256
     encode_batch: int = 32
@@ -63,10 +63,12 @@ class TrainSettings:
             raise TgtError(f"mode={self.mode!r}; expected frozen or finetune")
         if self.class_weights not in ("balanced", "none"):
             raise TgtError(f"class_weights={self.class_weights!r}; expected balanced or none")
-        layers = tuple(int(k) for k in self.head_layers)
-        if not layers or len(set(layers)) != len(layers):
-            raise TgtError(f"head_layers={list(self.head_layers)!r}; expected distinct encoder layer numbers, "
-                           "e.g. [0, -1] (0: the embedding layer, -1: the last)")
+        given = self.head_layers if isinstance(self.head_layers, (list, tuple)) else None
+        if not given or not all(isinstance(k, int) and not isinstance(k, bool) for k in given) \
+                or len(set(given)) != len(given):
+            raise TgtError(f"head_layers={self.head_layers!r}; expected a list of distinct encoder layer numbers "
+                           "ending with the last layer, e.g. [0, -1] (0: the embedding layer, -1: the last)")
+        layers = tuple(given)
         d = MODE_DEFAULTS[self.mode]
         return replace(self, head_layers=layers, **{k: (d[k] if getattr(self, k) is None else type(d[k])(getattr(self, k))) for k in d})
 
@@ -128,6 +130,20 @@ def _val_loss(task, word_logits, targets, weights) -> float | None:
         return float(_word_loss(task, x, y, weights))
 
 
+def check_head_layers(layers: tuple[int, ...], n_layers: int) -> None:
+    """head_layers against an encoder of n_layers: each in range, no layer twice (-1 and n_layers are one), and
+    the last one listed the encoder's last layer, which the linear token head is trained on and, as
+    `model(**inputs).logits`, used on."""
+    where = f"head_layers={list(layers)}: this encoder has layers 0 (embeddings) to {n_layers} (or -1 to -{n_layers + 1})"
+    if any(not -(n_layers + 1) <= k <= n_layers for k in layers):
+        raise TgtError(where)
+    canonical = [k % (n_layers + 1) for k in layers]
+    if len(set(canonical)) != len(canonical):
+        raise TgtError(f"{where}; a layer is listed twice")
+    if canonical[-1] != n_layers:
+        raise TgtError(f"{where}; the last one listed must be the last layer (-1): the token head reads it")
+
+
 def train_frozen(model: BertWordTagger, tokenizer, task: str, train_words: list[list[str]],
                  train_targets: list[np.ndarray], val_words: list[list[str]], val_targets: list[np.ndarray],
                  settings: TrainSettings, windows=(1,), feature_cache: dict | None = None):
@@ -136,10 +152,7 @@ def train_frozen(model: BertWordTagger, tokenizer, task: str, train_words: list[
     -> (word head, its TrainResult, the token head's TrainResult). feature_cache (words tuple -> float16
     features) lets several trainings with the same encoder share encodings."""
     s = settings.resolved()
-    n_layers = model.config.num_hidden_layers
-    if any(not -(n_layers + 1) <= k <= n_layers for k in s.head_layers):
-        raise TgtError(f"head_layers={list(s.head_layers)}: this encoder has layers 0 (embeddings) to {n_layers} "
-                       f"(or -1 to -{n_layers + 1} from the last)")
+    check_head_layers(s.head_layers, model.config.num_hidden_layers)
     torch.manual_seed(s.seed)
     model.to(s.device)
     t0 = time.perf_counter()
@@ -333,6 +346,7 @@ def train_finetune(model: BertWordTagger, tokenizer, task: str, train_words: lis
     from transformers import get_linear_schedule_with_warmup
 
     s = settings.resolved()
+    check_head_layers(s.head_layers, model.config.num_hidden_layers)  # the frozen ablation reuses them
     torch.manual_seed(s.seed)
     model.to(s.device)
     limit = min(s.max_tokens, model.config.max_position_embeddings)

@@ -127,3 +127,11 @@ def test_the_word_head_reads_the_layers_asked_for(training_corpus, tmp_path):
         train_word_selector(training_corpus, tmp_path / "bad", encoder="tiny",
                             settings=TrainSettings(epochs=1, progress=False, head_layers=(0, 7)))
     assert not (tmp_path / "bad").exists()
+    # the linear token head is trained on the last listed layer and used on the last one: they must agree
+    for layers, why in (((0,), "must be the last layer"), ((2, -1), "listed twice")):
+        with pytest.raises(TgtError, match=why):
+            train_word_selector(training_corpus, tmp_path / "bad", encoder="tiny",
+                                settings=TrainSettings(epochs=1, progress=False, head_layers=layers))
+    for value in (-1, [0.5, -1], [True, -1], []):
+        with pytest.raises(TgtError, match="head_layers"):
+            TrainSettings(head_layers=value).resolved()

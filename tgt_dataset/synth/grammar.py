@@ -202,7 +202,8 @@ def concept_clause(rng, concept: L.Concept, lexicon: str = "all") -> list[Chunk]
 def new_ordinary_words(chunks: list[Chunk]) -> None:
     """ordinary=new: every ordinary content word of the content and concept chunks (never a representative word,
     never a filler chunk's) replaced in place by its counterpart in lexicon.ORDINARY_NEW; trailing punctuation
-    is kept. It draws nothing, so a corpus differs from its ordinary=shared twin in these words only."""
+    is kept. It draws nothing, so the text differs from its ordinary=shared twin's in these words only (the
+    speech timings, and so the gestures, differ with them)."""
     for c in chunks:
         if c.kind == "F":
             continue
