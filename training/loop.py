@@ -70,7 +70,8 @@ class TrainSettings:
                            "ending with the last layer, e.g. [0, -1] (0: the embedding layer, -1: the last)")
         layers = tuple(given)
         d = MODE_DEFAULTS[self.mode]
-        return replace(self, head_layers=layers, **{k: (d[k] if getattr(self, k) is None else type(d[k])(getattr(self, k))) for k in d})
+        defaults = {k: (d[k] if getattr(self, k) is None else type(d[k])(getattr(self, k))) for k in d}
+        return replace(self, head_layers=layers, **defaults)
 
 
 @dataclass
@@ -134,7 +135,8 @@ def check_head_layers(layers: tuple[int, ...], n_layers: int) -> None:
     """head_layers against an encoder of n_layers: each in range, no layer twice (-1 and n_layers are one), and
     the last one listed the encoder's last layer, which the linear token head is trained on and, as
     `model(**inputs).logits`, used on."""
-    where = f"head_layers={list(layers)}: this encoder has layers 0 (embeddings) to {n_layers} (or -1 to -{n_layers + 1})"
+    where = (f"head_layers={list(layers)}: this encoder has layers 0 (embeddings) to {n_layers} "
+             f"(or -1 to -{n_layers + 1})")
     if any(not -(n_layers + 1) <= k <= n_layers for k in layers):
         raise TgtError(where)
     canonical = [k % (n_layers + 1) for k in layers]

@@ -188,7 +188,8 @@ def folder_sha256(input_path, hashes: _HashSpill) -> str | None:
 
     sha256_input is sha256 of json.dumps({file: sha256}, sort_keys=True). The walk yields the files in that
     sorted order without building the list: siblings sorted by name, a folder's name with its "/", give the
-    full paths' order (a folder's files share its prefix), so memory holds the folders on the current path, not the tree."""
+    full paths' order (a folder's files share its prefix), so memory holds the folders on the current path,
+    not the tree."""
     root = os.path.abspath(input_path)
     if not os.path.isdir(root) or os.path.isfile(os.path.join(root, STAGE_FILE)):
         return None
