@@ -85,15 +85,20 @@ def _lemma(entry: str, pos: str, phrase_format: bool, where: str) -> Lemma:
     return Lemma(parts[0], phrases)
 
 
-def load_concepts(path=None) -> tuple[Concept, ...]:
-    """The concepts of the lexicon file (the packaged one by default), in file order."""
+def _read_lexicon_file(path=None) -> tuple[str, object]:
+    """(name for messages, parsed JSON) of the lexicon file: `path`, or the packaged one."""
     where = str(path) if path else f"tgt_dataset/synth/{LEXICON_FILE}"
     try:
         text = open(path, encoding="utf-8").read() if path else \
             resources.files(__package__).joinpath(LEXICON_FILE).read_text(encoding="utf-8")
-        data = json.loads(text)
+        return where, json.loads(text)
     except (OSError, ValueError) as e:
         raise TgtError(f"{where}: cannot read the lexicon ({e})") from None
+
+
+def load_concepts(path=None) -> tuple[Concept, ...]:
+    """The concepts of the lexicon file (the packaged one by default), in file order."""
+    where, data = _read_lexicon_file(path)
     out = []
     for k, c in enumerate(data.get("concepts", []) if isinstance(data, dict) else []):
         name = c.get("name") if isinstance(c, dict) else None
@@ -139,13 +144,8 @@ def concept_words(lexicon: str = "all") -> dict[str, set[str]]:
 
 def load_ordinary_new(path=None) -> dict[str, str]:
     """`ordinary_new` of the lexicon file: ordinary content word -> its replacement for `ordinary=new` corpora."""
-    where = str(path) if path else f"tgt_dataset/synth/{LEXICON_FILE}"
-    try:
-        text = open(path, encoding="utf-8").read() if path else \
-            resources.files(__package__).joinpath(LEXICON_FILE).read_text(encoding="utf-8")
-        table = json.loads(text).get("ordinary_new")
-    except (OSError, ValueError, AttributeError) as e:
-        raise TgtError(f"{where}: cannot read the lexicon ({e})") from None
+    where, data = _read_lexicon_file(path)
+    table = data.get("ordinary_new") if isinstance(data, dict) else None
     if not isinstance(table, dict) or not all(isinstance(k, str) and isinstance(v, str) for k, v in table.items()):
         raise TgtError(f"{where}: ordinary_new must be an object of word -> word")
     return dict(table)
