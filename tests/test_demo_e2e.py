@@ -24,8 +24,8 @@ def test_demo_runs_every_stage(demo):
     for line in ("synth: 3 talks", "ingested ", "lifted ", "imported ", "aggregated ", "imagistic ",
                  "generated ", "released 0.1.0", "demo finished", "| ours |"):
         assert line in out, line
-    for rel in ("synth/corpus", "corpus", "corpus3d", "annotated", "models/lifter", "models/classifier",
-                "models/word_selector", "libraries/manifest.json", "eval/report.md", "releases/0.1.0"):
+    for rel in ("synth/corpus", "corpus", "corpus3d", "annotated", "text_annotated", "models/lifter",
+                "models/classifier", "models/word_selector", "libraries/manifest.json", "eval/report.md", "releases/0.1.0"):
         assert (work / rel).exists(), rel
 
 

@@ -1,8 +1,9 @@
 """`tgt demo work=W`: the whole pipeline on the embedded synthetic corpus, each step exactly the `tgt` command
 a user would type (same configs, same workspace defaults), so every later command with `work=W` just works.
 
-synth -> ingest -> train lifter -> lift -> annotate import -> annotate aggregate -> train classifier ->
-train word-selector -> build-libraries -> generate -> train fgd-ae -> eval motion -> release"""
+synth -> ingest -> train lifter -> lift -> annotate import -> annotate aggregate -> (text corpus: synth ->
+annotate import -> annotate aggregate) -> train classifier -> train word-selector -> build-libraries -> generate
+-> train fgd-ae -> eval motion -> release"""
 
 from __future__ import annotations
 
@@ -29,6 +30,7 @@ class DemoOptions(Common):
     heldout_talks: int = 3
     lifter_epochs: int = 6
     lifter_talks: int = 8
+    text_talks: int = 150  # 0: the text models learn from the demo's own annotated talks
     release_version: str = "0.1.0"
     sentences: tuple[str, ...] = ("The economy will grow into a big circle of trade around the world",
                                   "I really think that we should push this idea forward together",
@@ -62,6 +64,23 @@ def demo_steps(o: DemoOptions) -> list[tuple[str, list[str]]]:
         ("lift", [f"truth={synth}/corpus"]),
         ("annotate import", []),
         ("annotate aggregate", []),
+    ]
+    text_talks = min(o.text_talks, o.talks) if tiny else o.text_talks
+    if text_talks:
+        # the text models learn from a larger crowd-labelled corpus of other talks and speakers (seed + 3000):
+        # the demo's 8 lifted talks give 36 training texts, too few for either model (docs/training.md). The same
+        # import and aggregation as above, without 2D or lifting: only the words and their labels are used
+        text_synth, text_ann, text_annotated = (work_dir(work, k) for k in
+                                                ("text_synth", "text_annotations", "text_annotated"))
+        steps += [
+            ("synth", [f"talks={text_talks}", f"clips_per_talk={o.clips_per_talk}", f"out={text_synth}",
+                       f"seed={o.seed + 3000}"]),
+            ("annotate import", [f"results={text_synth}/mturk/batch_results.csv", f"out={text_ann}"]),
+            ("annotate aggregate", [f"annotations={text_ann}", f"corpus={text_synth}/corpus",
+                                    f"out={text_annotated}"]),
+        ]
+        text = text + [f"corpus={text_annotated}"]
+    steps += [
         ("train classifier", text),
         ("train word-selector", text),
         ("build-libraries", ["encoder=tiny"] if tiny else []),
@@ -120,6 +139,7 @@ def demo_command(cfg: dict) -> None:
                                                   "ground truth"),
                        (lifted, f"ingested and lifted corpus (tgt validate work/{lifted.name})"),
                        (work_path(work, "annotated"), "the TED Gesture-Type dataset: 3D + consensus gestures"),
+                       (work_path(work, "text_annotated"), "the text models' crowd-labelled corpus (other talks)"),
                        (work_path(work, "lifter").parent, "lifter, classifier, word selector, FGD autoencoder"),
                        (work_path(work, "libraries"), "imagistic, beat and no-gesture libraries (tgt qa library)"),
                        (work_path(work, "generated"), "generated gestures: motion.mp4, motion.rrd (rerun), BVH, "

@@ -24,6 +24,10 @@ LAYOUT = {
     "releases": "releases",
     "heldout": "heldout",  # tgt demo: a synthetic corpus of another seed that no model or library has seen
     "lifter_synth": "lifter_synth",  # tgt demo: the lifter's own synthetic corpus (other speakers)
+    # tgt demo: the text models' own crowd-labelled synthetic corpus (other speakers), its judgements and consensus
+    "text_synth": "text_synth",
+    "text_annotations": "text_annotations",
+    "text_annotated": "text_annotated",
     "qa": "qa",  # rerun recordings of `tgt qa annotations` and `tgt qa library`
     "study": "study",  # tgt study export
 }
