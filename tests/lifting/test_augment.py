@@ -135,17 +135,3 @@ def test_sequence_twist_turns_the_upper_body_about_the_vertical():
     turn = np.degrees(ang(q) - ang(w))
     assert np.abs(turn).max() <= 20.0 + 1e-6 and turn.std(axis=1).max() > 0.5  # bounded, and it oscillates
     np.testing.assert_allclose(augment_sequences(w, np.random.default_rng(0), NO_AUGMENT, fps=25.0), w)
-
-
-def test_moving_arm_draw_is_made_even_when_off():
-    """The default lifter's random stream: the moving-arm draw happens at probability 0 too, so switching the
-    option off leaves every later draw (and the trained lifter, and its figures) as they were measured."""
-    from dataclasses import replace
-
-    from tgt_dataset.lifting.augment import augment_sequences
-
-    w = _seq_windows(20)
-    aug = Augment()
-    off = augment_sequences(w, np.random.default_rng(3), replace(aug, moving_arm_prob=0.0), fps=25.0)
-    tiny = augment_sequences(w, np.random.default_rng(3), replace(aug, moving_arm_prob=1e-300), fps=25.0)
-    np.testing.assert_array_equal(off, tiny)

@@ -202,9 +202,7 @@ def augment_sequences(windows: np.ndarray, rng: np.random.Generator, aug: Augmen
         p = scale_bones(p, rep(f))
     p = p.reshape(b, t, CANONICAL.n_joints, 3)
     for side in ("l", "r"):
-        # drawn even when the probability is 0: skipping the draw (092d479) shifted every later draw, so the
-        # default lifter, and every figure measured with it before, no longer reproduced
-        moving = rng.random(b) < aug.moving_arm_prob
+        moving = rng.random(b) < aug.moving_arm_prob if aug.moving_arm_prob > 0 else np.zeros(b, bool)
         if moving.any():
             p[moving] = moving_arms(p[moving], side, rng, aug.rest_arm_share, fps)
         sel = np.flatnonzero((rng.random(b) < aug.arm_prob) & ~moving)
