@@ -251,4 +251,7 @@ def synthesize(text: str, voice: str = "en-us", rate_wpm: int = 160, pitch: int 
 
 
 if __name__ == "__espeak_helper__":
-    _serve()
+    try:
+        _serve()
+    except (BrokenPipeError, KeyboardInterrupt):  # the process it answers is gone or stopping: nothing to tell
+        os._exit(0)
