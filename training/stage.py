@@ -16,7 +16,7 @@ from tgt_dataset.text.word_batches import split_words
 from tgt_dataset.workspace import work_path
 
 from .augment import Augmentation
-from .loop import TrainSettings
+from .loop import HEAD_LAYERS, TrainSettings
 from .metrics import confusion_table, plot_confusion, report_table
 from .selector import train_word_selector
 from .train import DataSettings, train_classifier
@@ -43,7 +43,7 @@ class TextModelOptions(Common):
     patience: int = 4
     class_weights: str = "balanced"
     max_tokens: int = 256
-    head_layers: tuple[int, ...] = (0, -1)
+    head_layers: tuple[int, ...] = HEAD_LAYERS
     sources: tuple[str, ...] = ()
     split: SplitOptions = SplitOptions()
     progress: bool = True

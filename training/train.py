@@ -96,7 +96,8 @@ def fit(task: str, model, tok, train_words, frozen_targets, finetune_targets, va
         return Fitted(model, tok, r)
     head, word, token = train_frozen(model, tok, task, train_words, frozen_targets, val_words, val_targets, s,
                                      windows, feature_cache)
-    model.config.word_head = word_head_spec(s.head_layers, len(s.head_layers) * model.config.hidden_size, s.head_hidden, s.head_dropout)
+    model.config.word_head = word_head_spec(s.head_layers, len(s.head_layers) * model.config.hidden_size,
+                                            s.head_hidden, s.head_dropout)
     model.config.smoothing_window = word.best_window
     model.config.token_head_smoothing_window = token.best_window
     return Fitted(model, tok, word, head, token)

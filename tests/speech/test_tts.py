@@ -212,14 +212,12 @@ def test_helper_whose_caller_is_gone_exits_without_a_traceback():
     """A worker stopped (Ctrl-C, SIGTERM) while its helper starts: the helper's answer meets a closed pipe."""
     import os
     import subprocess
-    import sys
 
     r, w = os.pipe()
     os.close(r)  # nobody will read the answer
-    code = "import runpy, sys; runpy.run_path(sys.argv[1], run_name='__espeak_helper__')"
     try:
-        proc = subprocess.run([sys.executable, "-c", code, espeak.__file__], stdin=subprocess.DEVNULL, stdout=w,
-                              stderr=subprocess.PIPE, text=True, timeout=60)
+        proc = subprocess.run(espeak.helper_argv(), stdin=subprocess.DEVNULL, stdout=w, stderr=subprocess.PIPE,
+                              text=True, timeout=60)
     finally:
         os.close(w)
     assert proc.returncode == 0 and "Traceback" not in proc.stderr, proc.stderr[-1500:]

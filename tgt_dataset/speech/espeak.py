@@ -178,6 +178,13 @@ def _recv(stream) -> tuple[dict, bytes]:
     return meta, stream.read(n_pcm)
 
 
+def helper_argv() -> list[str]:
+    """The helper's command line: this file run by path (importing the package would pull in scipy etc., ~1 s,
+    for nothing)."""
+    code = "import runpy, sys; runpy.run_path(sys.argv[1], run_name='__espeak_helper__')"
+    return [sys.executable, "-c", code, __file__]
+
+
 def _start() -> subprocess.Popen:
     """The running helper, started on first use (caller holds _LOCK)."""
     proc = _helper["proc"]
@@ -187,10 +194,7 @@ def _start() -> subprocess.Popen:
         raise TgtError(_helper["error"])
     root = str(Path(__file__).resolve().parents[2])
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p))
-    # run this file by path: importing the package would pull in scipy etc. (~1 s) for nothing
-    code = "import runpy, sys; runpy.run_path(sys.argv[1], run_name='__espeak_helper__')"
-    proc = subprocess.Popen([sys.executable, "-c", code, __file__], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                            env=env)
+    proc = subprocess.Popen(helper_argv(), stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env)
     try:
         meta, _ = _recv(proc.stdout)
     except EOFError:
