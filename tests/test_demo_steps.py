@@ -1,6 +1,9 @@
 """`tgt demo`'s step list: where its text models learn from (no run; the e2e test runs the chain)."""
 
+import pytest
+
 from tgt_dataset.demo import DemoOptions, demo_steps
+from tgt_dataset.errors import TgtError
 
 
 def _args(steps, name):
@@ -37,3 +40,8 @@ def test_tiny_preset_keeps_the_text_corpus_small(tmp_path):
     steps = demo_steps(DemoOptions(work=str(tmp_path), preset="tiny", talks=3))
     text = [s for s in _args(steps, "synth") if s.get("out", "").endswith("/text_synth")]
     assert text[0]["talks"] == "3"
+
+
+def test_negative_text_talks_is_refused_before_any_step(tmp_path):
+    with pytest.raises(TgtError, match="text_talks must be 0 .* got -2"):
+        demo_steps(DemoOptions(work=str(tmp_path), text_talks=-2))

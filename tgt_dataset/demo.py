@@ -40,6 +40,9 @@ class DemoOptions(Common):
 def demo_steps(o: DemoOptions) -> list[tuple[str, list[str]]]:
     """(command, overrides) for every step; `preset` tiny shrinks the training steps for tests."""
     from .cli import as_typed  # demo sentences are free text, as a person would type them
+    if o.text_talks < 0:  # refused before any step runs, not after minutes of them
+        raise TgtError(f"demo: text_talks must be 0 (the text models learn from the demo's own talks) or a number "
+                       f"of talks, got {o.text_talks}")
     work = str(Path(o.work).resolve())
     tiny = o.preset == "tiny"
     common = [f"work={work}", f"seed={o.seed}", f"workers={o.workers}", f"device={o.device}"]
