@@ -13,6 +13,7 @@ patience: 4                      # stop after this many epochs without a better 
 class_weights: balanced          # balanced: inverse class frequency in the loss (macro-F1 is the target); none
 max_tokens: 256                  # longest sub-token sequence per forward pass; longer texts are cut into chunks
 head_layers: [0, -1]             # frozen: encoder layers the word head reads (0: the embedding layer, -1: the last)
+calibration: paper               # a per-class logit bias fitted on validation so predicted type shares match: paper (TED Gesture-Type's 48/30/22) | validation (its labels') | none
 window: auto                     # smoothing of the predictions over a sliding window of words: auto = the best of 5, 3, 1 on validation (5 is the paper's); or a number (1 = off)
 augmentation:
   factor: 6                      # the training set is extended this many times (originals included; 1 = off)

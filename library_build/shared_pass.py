@@ -83,7 +83,7 @@ class SharedTextPass:
 
         feats = self._features(list(words))
         logits = self.clf.word_head.logits_per_text([self._slice(feats, self.clf.head_layers)])[0]
-        probs = softmax(logits) if len(logits) else np.zeros((0, len(self.clf.labels)))
+        probs = softmax(logits + self.clf.bias) if len(logits) else np.zeros((0, len(self.clf.labels)))
         scores = None
         if self.sel is not None:
             scores = sigmoid(self.sel.word_head.logits_per_text([self._slice(feats, self.sel.head_layers)])[0][:, 0])

@@ -46,6 +46,8 @@ class TrainSettings:
     batch_size: int | None = None  # texts per step
     weight_decay: float = 0.01
     class_weights: str = "balanced"  # balanced | none
+    calibration: str = "paper"  # classifier: paper | validation (the target shares of the logit bias fitted on
+    # validation, calibrate.py) | none
     warmup: float = 0.1  # fine-tune: fraction of steps of linear warm-up
     head_hidden: int = 64  # frozen: GRU units per direction of the word head
     head_dropout: float = 0.3  # frozen: dropout on the word head's input and output
@@ -63,6 +65,8 @@ class TrainSettings:
             raise TgtError(f"mode={self.mode!r}; expected frozen or finetune")
         if self.class_weights not in ("balanced", "none"):
             raise TgtError(f"class_weights={self.class_weights!r}; expected balanced or none")
+        if self.calibration not in ("paper", "validation", "none"):
+            raise TgtError(f"calibration={self.calibration!r}; expected paper, validation or none")
         given = self.head_layers if isinstance(self.head_layers, (list, tuple)) else None
         if not given or not all(isinstance(k, int) and not isinstance(k, bool) for k in given) \
                 or len(set(given)) != len(given):

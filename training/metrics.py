@@ -33,6 +33,26 @@ def classification_metrics(y_true, y_pred, labels=LABELS) -> dict:
     }
 
 
+def type_shares(m: dict) -> tuple[dict[str, float], dict[str, float]]:
+    """(truth's, predicted) share of each type among the labelled words, from classification_metrics' confusion."""
+    c = np.asarray(m["confusion"], float)
+    n = max(c.sum(), 1.0)
+    return ({l: float(v) for l, v in zip(m["labels"], c.sum(1) / n)},
+            {l: float(v) for l, v in zip(m["labels"], c.sum(0) / n)})
+
+
+def shares_line(m: dict, others: dict[str, dict] | None = None) -> str:
+    """`type shares (words): truth Beat .. ...; ours ...; <other> ...` for `tgt eval classifier`."""
+    truth, ours = type_shares(m)
+
+    def fmt(d):
+        return " ".join(f"{k} {v:.3f}" for k, v in d.items())
+
+    parts = [f"truth {fmt(truth)}", f"ours {fmt(ours)}"]
+    parts += [f"{name} {fmt(type_shares(o)[1])}" for name, o in (others or {}).items()]
+    return "type shares of the labelled words: " + "; ".join(parts)
+
+
 def selector_metrics(y_true, scores, threshold: float = 0.5) -> dict:
     """Per-word F1 / precision / recall at the threshold, and average precision (threshold-free)."""
     from sklearn.metrics import average_precision_score, precision_recall_fscore_support

@@ -4,7 +4,7 @@ last."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Literal
 
@@ -17,7 +17,7 @@ from tgt_dataset.workspace import work_path
 
 from .augment import Augmentation
 from .loop import HEAD_LAYERS, TrainSettings
-from .metrics import confusion_table, plot_confusion, report_table
+from .metrics import confusion_table, plot_confusion, report_table, shares_line
 from .selector import train_word_selector
 from .train import DataSettings, train_classifier
 
@@ -54,6 +54,7 @@ class ClassifierOptions(TextModelOptions):
     """configs/train_classifier.yaml."""
 
     window: int | Literal["auto"] = "auto"
+    calibration: str = "paper"
     augmentation: Augmentation = Augmentation()
     uncovered: str = "ignore"
 
@@ -84,9 +85,18 @@ def _data(o: TextModelOptions, uncovered: str = "ignore") -> DataSettings:
 def train_classifier_command(cfg: dict) -> None:
     o = build_params(ClassifierOptions, cfg, "train classifier")
     augmentation = o.augmentation
-    s = _settings(o)
+    s = replace(_settings(o), calibration=o.calibration)
     m = train_classifier(o.corpus, o.out, encoder=o.encoder, settings=s, augmentation=augmentation,
                          window=o.window, data=_data(o, o.uncovered), overwrite=o.overwrite, config=cfg)
+    cal = m.get("calibration") or {}
+    head = cal.get("word_head") or cal.get("token_head")
+    if head:  # what the prior calibration did on validation (training/calibrate.py)
+        def fmt(d):
+            return " ".join(f"{k} {v:.2f}" for k, v in d.items())
+        print(f"calibrated ({cal['method']}) to {fmt(cal['target_shares'])} (validation labels "
+              f"{fmt(cal['label_shares'])}): predicted on validation "
+              f"{fmt(head['val_shares_before'])} -> {fmt(head['val_shares_after'])}; val macro-F1 "
+              f"{head['val_macro_f1_before']:.3f} -> {head['val_macro_f1_after']:.3f}")
     test = m["test"]
     score = (f"test macro-F1 {test['window']['macro_f1']:.3f} (no window {test['no_window']['macro_f1']:.3f})"
              if test else "no test split")
@@ -235,6 +245,7 @@ def eval_classifier_command(cfg: dict) -> None:
     b = r["baselines"]
     print(f"baselines on the same words: majority ({r['majority_label']}) macro-F1 {b['majority']['macro_f1']:.3f}; "
           f"bow-logreg (window {r['paper_window']}) macro-F1 {b['bow_logreg']['macro_f1']:.3f}")
+    print(shares_line(ours, {"bow-logreg": b["bow_logreg"]}))
     print(unseen_line(r["unseen"]))
     if r["ablation"]:
         print("ablation (macro-F1):")

@@ -23,9 +23,10 @@ from tgt_dataset.errors import TgtError
 from tgt_dataset.segment_record import SEGMENTS_FILE, segment_record
 from tgt_dataset.text.encoder import load_tokenizer, resolve_encoder
 from tgt_dataset.text.model_folder import GESTURE_TYPE, GestureTypeClassifier, save_model_folder, word_head_spec
-from tgt_dataset.text.word_probs import smooth_probs
+from tgt_dataset.text.word_probs import smooth_probs, softmax
 
 from .augment import Augmentation, augment
+from .calibrate import PAPER_SHARES, fit_prior_bias, label_shares, predicted_shares
 from .data import IGNORE, LABELS, TextExample, assign_splits, examples_from_corpus, split_counts
 from .loop import TrainResult, TrainSettings, train_finetune, train_frozen
 from .metrics import classification_metrics, labelled, plot_confusion, plot_curves
@@ -120,7 +121,52 @@ def fit_classifier(examples: list[TextExample], encoder, settings: TrainSettings
     fitted = fit(GESTURE_TYPE, model, load_tokenizer(enc), [list(e.words) for e in aug], targets, targets,
                  [list(e.words) for e in val], [np.array(e.labels) for e in val], s, window_candidates(window),
                  feature_cache)
+    calibrate_classifier(fitted, val, s)
     return fitted, len(aug)
+
+
+def calibrate_classifier(fitted: Fitted, val: list[TextExample], s: TrainSettings) -> None:
+    """calibration=paper | validation: the per-class logit bias (calibrate.py) of each head, fitted on the validation
+    texts with the head's own window to the target shares, stored in the config (type_bias, token_head_type_bias) and applied by every reader; the
+    validation shares and macro-F1 before and after are kept in config.calibration for metrics.json."""
+    cfg = fitted.model.config
+    cfg.type_bias = None  # read as no bias; a refit must not keep an old one
+    if fitted.word_head is not None:
+        cfg.token_head_type_bias = None
+    if s.calibration == "none" or not any(l != IGNORE for e in val for l in e.labels):
+        cfg.calibration = {"method": "none" if s.calibration == "none" else "none (no labelled validation word)"}
+        return
+    words, targets = [list(e.words) for e in val], [np.array(e.labels) for e in val]
+    shares = PAPER_SHARES if s.calibration == "paper" else None
+    report = {"method": s.calibration, "fitted_on": f"{len(val)} validation texts",
+              "target_shares": dict(zip(LABELS, np.round(shares if shares else label_shares(targets, len(LABELS)),
+                                                         4).tolist())),
+              "label_shares": dict(zip(LABELS, label_shares(targets, len(LABELS)).round(4).tolist()))}
+    # type_bias goes with smoothing_window (the word head; a fine-tuned model's token head), token_head_type_bias
+    # with a frozen model's token head and its own window
+    heads = [("word_head", True, "type_bias", "smoothing_window"),
+             ("token_head", False, "token_head_type_bias", "token_head_smoothing_window")] \
+        if fitted.word_head is not None else [("token_head", False, "type_bias", "smoothing_window")]
+    for name, use_word_head, key, window_key in heads:
+        logits = classifier_of(fitted, s, use_word_head).word_logits(words)
+        window = int(getattr(cfg, window_key, 1))
+        bias = fit_prior_bias(logits, targets, window, shares=shares)
+        keep = [t != IGNORE for t in targets]
+        y = np.concatenate(targets)[np.concatenate(keep)]
+
+        def f1(b):
+            pred = np.concatenate([smooth_probs(softmax(l + b), window).argmax(-1)[k] for l, k in zip(logits, keep)])
+            return classification_metrics(y, pred)["macro_f1"]
+
+        zero = np.zeros(len(LABELS))
+        setattr(cfg, key, [round(float(b), 6) for b in bias])
+        report[name] = {"bias": dict(zip(LABELS, [round(float(b), 4) for b in bias])), "window": window,
+                        "val_shares_before": dict(zip(LABELS, predicted_shares(logits, zero, window, len(LABELS),
+                                                                               keep).round(4).tolist())),
+                        "val_shares_after": dict(zip(LABELS, predicted_shares(logits, bias, window, len(LABELS),
+                                                                              keep).round(4).tolist())),
+                        "val_macro_f1_before": round(f1(zero), 4), "val_macro_f1_after": round(f1(bias), 4)}
+    cfg.calibration = report
 
 
 def classifier_of(fitted: Fitted, settings: TrainSettings, word_head: bool = True) -> GestureTypeClassifier:
@@ -155,6 +201,7 @@ def train_classifier(corpus, out, *, encoder=None, settings: TrainSettings = Tra
                "augmented_train_texts": n_aug, "train_label_counts": _label_counts(examples),
                "best_epoch": r.best_epoch, "val_macro_f1": r.best_val, "window": r.best_window,
                "window_candidates": list(window_candidates(window)), "history": r.history,
+               "calibration": getattr(fitted.model.config, "calibration", {"method": "none"}),
                "test": classifier_test_metrics(classifier_of(fitted, settings), test) if test else None}
     if fitted.token_result is not None:  # what AutoModelForTokenClassification alone gives
         t = fitted.token_result

@@ -19,10 +19,12 @@ With transformers alone (no tgt installed):
     model = AutoModelForTokenClassification.from_pretrained(dir); tok = AutoTokenizer.from_pretrained(dir)
     enc = tok(words, is_split_into_words=True, return_tensors="pt")
     token_logits = model(**enc).logits[0]
-then `word_probs_from_token_logits(token_logits, enc.word_ids(), window=config.smoothing_window)`
-(tgt_dataset.text.word_probs): mean of each word's sub-token logits -> softmax -> mean over a centred window
+then `word_probs_from_token_logits(token_logits, enc.word_ids(), window=config.smoothing_window,
+bias=config.type_bias)` (tgt_dataset.text.word_probs): mean of each word's sub-token logits -> plus the prior
+calibration's per-class bias (training/calibrate.py; absent or null: none) -> softmax -> mean over a centred window
 of `smoothing_window` words (narrower at the text's ends) -> argmax is the type. (A frozen model's token head
-has its own window, config.token_head_smoothing_window; `smoothing_window` is its word head's.) The word
+has its own window and bias, config.token_head_smoothing_window and token_head_type_bias; `smoothing_window`
+and `type_bias` are its word head's.) The word
 selector: sigmoid of the word's mean logit."""
 
 from __future__ import annotations
@@ -202,12 +204,18 @@ class GestureTypeClassifier(_WordModel):
             window = getattr(cfg, "smoothing_window", 1) if word_head is not None else \
                 getattr(cfg, "token_head_smoothing_window", getattr(cfg, "smoothing_window", 1))
         self.window = int(window)
+        # the prior calibration fitted on validation (training/calibrate.py) for the head in use; none: zeros
+        # (type_bias goes with smoothing_window, token_head_type_bias with a frozen model's token head)
+        bias = getattr(cfg, "type_bias", None) if word_head is not None else \
+            getattr(cfg, "token_head_type_bias", getattr(cfg, "type_bias", None))
+        self.bias = np.asarray(bias if bias else np.zeros(len(self.labels)), float)
 
     def word_probs(self, texts: list, smooth: bool = True, batch_size: int = 32,
                    progress: bool = False) -> list[np.ndarray]:
-        """(n_words, n_labels) probabilities per text (a text: a list of words or a string)."""
-        return [smooth_probs(softmax(l), self.window if smooth else 1) if len(l) else np.zeros((0, len(self.labels)))
-                for l in self.word_logits(texts, batch_size, progress)]
+        """(n_words, n_labels) probabilities per text (a text: a list of words or a string): softmax of the word
+        logits plus the calibration bias, then the window."""
+        return [smooth_probs(softmax(l + self.bias), self.window if smooth else 1) if len(l)
+                else np.zeros((0, len(self.labels))) for l in self.word_logits(texts, batch_size, progress)]
 
     def predict_texts(self, texts: list, smooth: bool = True) -> list[list[tuple[str, dict[str, float]]]]:
         return [[(self.labels[int(np.argmax(r))], {l: float(v) for l, v in zip(self.labels, r)}) for r in p]

@@ -48,6 +48,8 @@ def word_logits_from_token_logits(token_logits, word_ids: list, n_words: int | N
     return out / np.maximum(counts, 1)
 
 
-def word_probs_from_token_logits(token_logits, word_ids: list, window: int = 5) -> np.ndarray:
-    """The classifier's post-processing: pooled word logits -> softmax -> window smoothing (argmax = type)."""
-    return smooth_probs(softmax(word_logits_from_token_logits(token_logits, word_ids)), window)
+def word_probs_from_token_logits(token_logits, word_ids: list, window: int = 5, bias=None) -> np.ndarray:
+    """The classifier's post-processing: pooled word logits (+ the calibration bias, config.type_bias) -> softmax
+    -> window smoothing (argmax = type)."""
+    logits = word_logits_from_token_logits(token_logits, word_ids)
+    return smooth_probs(softmax(logits + (np.asarray(bias, float) if bias is not None else 0.0)), window)
