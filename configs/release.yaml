@@ -7,7 +7,7 @@ out: ${ws:releases}                     # releases land in <out>/<version>/
 libraries: ${ws:libraries}              # artifacts shipped with the release when they exist
 classifier: ${ws:classifier}
 word_selector: ${ws:word_selector}
-lifter: ${ws:lifter}
+lifter: auto                            # auto: the lifter that lifted the corpus (by its provenance and sha256; the packaged one too), else the workspace's; or a folder; null: none
 fgd_ae: ${ws:fgd_ae}
 name: TED Gesture-Type
 license: cc-by-nc-4.0

@@ -80,6 +80,25 @@ def _source_entry(rec: dict) -> dict:
     return entry
 
 
+def lifter_that_lifted(corpus) -> tuple[Path | None, str]:
+    """(folder, why) of the lifter whose 3D the corpus carries: the `lift` stage of its chain names it with its
+    sha256; the folder is returned only while it still holds those very files (a retrained lifter is not it)."""
+    from ..provenance import sha256_input
+
+    for d in corpus.chain:
+        rec = _stage(d)
+        if rec.get("stage") != "lift":
+            continue
+        given = (rec.get("inputs") or {}).get("lifter") or {}
+        path = Path(str(given.get("path") or ""))
+        if not given.get("path") or not path.is_dir():
+            return None, f"the lifter {given.get('path')} that lifted {d} is gone"
+        if sha256_input(path) != given.get("sha256"):
+            return None, f"the lifter in {path} changed since it lifted {d} (sha256 differs)"
+        return path, f"the lifter that lifted {d}"
+    return None, "no lifting step in the corpus's chain"
+
+
 def release_provenance(corpus, included: dict | None = None, lifter_copy: Path | None = None) -> dict:
     """The release's provenance (module doc) from the corpus's chain and the gestures it ships."""
     out: dict = {"chain": [], "sources": [], "lifting": None, "aggregation": None, "labels": []}

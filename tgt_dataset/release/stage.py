@@ -51,6 +51,8 @@ def release_command(cfg: dict) -> None:
         raise TgtError(f"{corpus}: no annotated corpus to release (run `tgt demo` or `tgt annotate aggregate`, "
                        "or pass corpus=<dir>)")
     artifacts = {k: Path(getattr(o, k)) if getattr(o, k) else None for k in ARTIFACT_KEYS}
+    if o.lifter == "auto":
+        artifacts["lifter"] = _auto_lifter(corpus, o.work)
     target = build_release(o.version, corpus, o.out, artifacts, name=o.name, license=o.license,
                            citation=o.citation, notes=o.notes or "",
                            config={k: v for k, v in cfg.items() if k not in ("citation",)})
@@ -59,6 +61,28 @@ def release_command(cfg: dict) -> None:
     rec = json.loads((target / "release.json").read_text())
     counts = ", ".join(f"{k} {v}" for k, v in sorted(rec["counts"].items()))
     print(f"released {rec['version']}: {sum(rec['counts'].values())} gestures ({counts}) -> {target}")
+
+
+def _auto_lifter(corpus: Path, work) -> Path | None:
+    """lifter=auto: the lifter whose 3D the corpus carries (the packaged one too), found by its provenance and
+    checked by its sha256; else the workspace's lifter when there is one; else none, with the reason logged."""
+    import logging
+
+    from ..corpus import read_corpus
+    from ..workspace import work_path
+    from .provenance_card import lifter_that_lifted
+
+    log = logging.getLogger(__name__)
+    found, why = lifter_that_lifted(read_corpus(corpus))
+    if found is not None:
+        log.info("lifter=auto: shipping %s (%s)", found, why)
+        return found
+    own = work_path(work, "lifter") if work else None
+    if own is not None and Path(own).is_dir():
+        log.warning("lifter=auto: %s; shipping the workspace's lifter %s instead", why, own)
+        return Path(own)
+    log.info("lifter=auto: %s; no lifter shipped", why)
+    return None
 
 
 def verify_command(cfg: dict) -> None:
