@@ -29,7 +29,7 @@ class ReleaseOptions(Common):
     libraries: str | None
     classifier: str | None
     word_selector: str | None
-    lifter: str | None
+    lifter: str | None = "auto"
     fgd_ae: str | None
     name: str = "TED Gesture-Type"
     license: str = "cc-by-nc-4.0"
