@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -150,10 +149,9 @@ def main() -> None:
     losses = json.loads((fgd / "losses.json").read_text())
     meta = json.loads((fgd / "fgd_ae.json").read_text())
     stage = json.loads((fgd / "_stage.json").read_text())
-    try:
-        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
-    except OSError:
-        commit = ""
+    from tgt_dataset.provenance import git_commit
+
+    commit = git_commit()  # "+dirty" when the tree differs from HEAD
     from evaluation.fgd import windows
 
     info = {

@@ -69,10 +69,16 @@ def package_versions() -> dict[str, str]:
 
 
 def git_commit() -> str:
+    """HEAD of the checkout tgt runs from, with "+dirty" when tracked files differ from it (the commit alone would
+    then name code that did not produce the artifact); "unknown" outside a git checkout."""
+    here = Path(__file__).resolve().parent
     try:
-        r = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).resolve().parent,
-                           capture_output=True, text=True, timeout=5)
-        return r.stdout.strip() if r.returncode == 0 else "unknown"
+        r = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5)
+        if r.returncode != 0:
+            return "unknown"
+        d = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
+                           capture_output=True, text=True, timeout=10)
+        return r.stdout.strip() + ("+dirty" if d.returncode == 0 and d.stdout.strip() else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
 
