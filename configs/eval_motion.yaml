@@ -12,6 +12,7 @@ systems: [ground_truth, noise_floor, ours, ours_paper, random, robot]
                                          #   <segment or take>.npy (see npy below) or <segment>/motion.npz; scored
                                          #   on the clips' own speech (docs/evaluation.md, "Other systems")
 seeds: null                              # generation seeds (mean ± sd over them); null: [seed]
+bootstrap: 1000                          # paired bootstrap draws over clips for the 95 % intervals and `comparisons` (evaluation/bootstrap.py); 0: none
 noise_floor_corpus: null                 # training truth for noise_floor (null: a workspace FGD autoencoder's training
                                          #   segments; the packaged extractor's corpus is not shipped: set it)
 preset: default                          # settings of `ours` (generate.yaml keys below override it)

@@ -19,6 +19,7 @@ from tgt_dataset.params import Common, build_params, narrow
 from tgt_dataset.provenance import sha256_input
 from tgt_dataset.safe_ids import id_path
 
+from . import bootstrap as B
 from . import metrics as M
 from .external import NpyLayout, SystemFolder, split_system
 from .fgd import FGDConfig, FGDModel, train_autoencoder
@@ -158,6 +159,7 @@ class EvalMotionOptions(MotionOptions):
     max_segments: int | None = 0
     systems: tuple[str, ...] = ("ground_truth", "noise_floor", "ours", "ours_paper", "random", "robot")
     seeds: tuple[int, ...] | None = None
+    bootstrap: int = 1000
     noise_floor_corpus: str | None = None
     conditions: tuple[str, ...] = ("text", "speech")
     npy: NpyLayout = NpyLayout()  # what other systems' .npy files hold (evaluation/external.py)
@@ -220,6 +222,8 @@ def eval_motion_command(cfg: dict) -> None:
     from . import fgd_extractor
 
     o = build_params(EvalMotionOptions, cfg, "eval motion")
+    if o.bootstrap < 0:
+        raise TgtError(f"eval motion: bootstrap={o.bootstrap}; expected 0 (no intervals) or a number of draws")
     fgd_dir, fgd_kind = fgd_extractor.resolve(o.fgd_ae)
     builtin, external = [], []
     for v in o.systems:
@@ -276,7 +280,7 @@ def eval_motion_command(cfg: dict) -> None:
                                                 set(corpus_keys(corpus, [s.id for s in segs])), fgd_dir, fps)
         if not floor:
             log.warning("no training truth found for the noise-floor row (set noise_floor_corpus=<corpus>)")
-    results, spread, samples = {}, {}, {}
+    results, spread, samples, results_ci, comparisons = {}, {}, {}, {}, []
     from tqdm import tqdm
 
     for condition in o.conditions:
@@ -337,6 +341,14 @@ def eval_motion_command(cfg: dict) -> None:
         for name, motions in others.items():
             res[name] = system_metrics(motions, used_gt, fps, onsets, fgd, aligned, body)
             sd[name] = {k: 0.0 for k in res[name]}
+        ci, comp = intervals(used_gt, {s: per_seed[s][seeds[0]] for s in systems} | others, floor, fps, fgd,
+                             o.bootstrap, o.seed, [(a, b) for a in ("ours", "ours_paper")
+                                                   for b in ("random", "robot", *others)])
+        for s, point in ci["point"].items():
+            for k in ("fgd_g", "fgd_k"):
+                res.setdefault(s, {})[k] = point[k]
+        results_ci[condition] = ci["ci95"]
+        comparisons += [{"condition": condition, **c} for c in comp]
         results[condition], spread[condition] = res, sd
         samples[condition] = {"ground_truth": used_gt, **({"noise_floor": floor} if floor else {}),
                               **{s: per_seed[s][seeds[0]] for s in systems}, **others}
@@ -347,6 +359,11 @@ def eval_motion_command(cfg: dict) -> None:
     with artifact_writer(o.out, "eval_motion", inputs=inputs, config=cfg, overwrite=o.overwrite) as w:
         w.write_json("metrics.json", {
             "results": results, "results_sd": spread, "seeds": seeds, "fps": fps,
+            "results_ci95": results_ci, "comparisons": comparisons,
+            "bootstrap": {"draws": o.bootstrap, "seed": o.seed, "raw_frames": B.RAW_FRAMES,
+                          "note": "paired over clips (one draw serves every system and the truth); generated systems "
+                                  f"with their first generation seed ({seeds[0]}); FGD_g / FGD_k on "
+                                  f"{B.RAW_FRAMES} frames drawn with replacement"},
             "fgd_extractor": ({"kind": fgd_kind, "sha256": fgd_prov["sha256"], "path": fgd_prov["path"]}
                               if fgd_prov else {"kind": None, "sha256": None, "path": None}),
             "fgd_autoencoder": fgd_prov,
@@ -356,6 +373,8 @@ def eval_motion_command(cfg: dict) -> None:
                          "note": "no evaluated segment is in any model's or library's provenance"},
             "presets": {"ours": asdict(base), "ours_paper": asdict(configs["ours_paper"])}})
         table = report_table(results, fgd_prov, spread if len(seeds) > 1 else None)
+        if comparisons:
+            table += "\n\n" + comparisons_table(comparisons, o.bootstrap)
         plots = write_plots(w, samples, fps)
         w.file("report.md").write_text(table + "\n" + "\n".join(f"![{p}]({p})" for p in plots) + "\n")
         w.counts.update(segments=len(segs))
@@ -365,7 +384,56 @@ def eval_motion_command(cfg: dict) -> None:
 
 COLUMNS = [("acceleration", "accel m/s²", "{:.2f}"), ("jerk", "jerk m/s³", "{:.1f}"),
            ("speed_hellinger", "speed Hellinger ↓", "{:.3f}"), ("fgd", "FGD ↓", "{:.1f}"),
-           ("fgd_arms", "FGD arms on one body ↓", "{:.1f}")]
+           ("fgd_arms", "FGD arms on one body ↓", "{:.1f}"), ("fgd_g", "FGD_g poses ↓", "{:.3f}"),
+           ("fgd_k", "FGD_k velocities ↓", "{:.2f}")]
+
+
+def intervals(gt: list[np.ndarray], systems: dict[str, list[np.ndarray]], floor: list[np.ndarray], fps: float,
+              fgd: FGDModel | None, n_boot: int, seed: int, pairs) -> tuple[dict, list[dict]]:
+    """The paired bootstrap of evaluation/bootstrap.py over the evaluated clips ({"point", "ci95"}, comparisons);
+    the noise floor (other clips, not paired) gets its FGD_g / FGD_k point values only."""
+    from .bootstrap import clip_stats, finite_columns, frechet, measures
+    from .fgd import missing_features
+
+    everything = list(gt) + [m for ms in systems.values() for m in ms] + list(floor)
+    keep = finite_columns(everything)
+    missing = sorted(set().union(*(missing_features(m) for m in everything))) if fgd is not None else []
+
+    def stats(motions):
+        feats = None
+        if fgd is not None:  # a clip shorter than the FGD window has no features of its own
+            feats = [fgd.features([m], missing) if len(m) >= fgd.cfg.window else None for m in motions]
+            dim = next((f.shape[1] for f in feats if f is not None), 0)
+            feats = [f if f is not None else np.zeros((0, dim), np.float32) for f in feats]
+        return clip_stats(motions, fps, feats, keep)
+
+    truth = stats(gt)
+    all_stats = {"ground_truth": truth, **{s: stats(ms) for s, ms in systems.items() if len(ms) == len(gt)}}
+    if n_boot:
+        ci, comp = B.bootstrap(all_stats, truth, n_boot, seed, pairs)
+    else:
+        ci = {"point": {s: measures(st, truth, np.arange(len(gt)), np.random.default_rng(seed))
+                        for s, st in all_stats.items()}, "ci95": {}}
+        comp = []
+    if floor:
+        f = clip_stats(floor, fps, None, keep)
+        rng = np.random.default_rng(seed)
+        idx_t, idx_f = np.arange(len(gt)), np.arange(len(floor))
+        ci["point"]["noise_floor"] = {
+            k: frechet(B.frames(getattr(truth, part), idx_t, B.RAW_FRAMES, rng),
+                       B.frames(getattr(f, part), idx_f, B.RAW_FRAMES, rng))
+            for k, part in (("fgd_g", "poses"), ("fgd_k", "velocities"))}
+    return ci, comp
+
+
+def comparisons_table(comparisons: list[dict], draws: int) -> str:
+    """Markdown: each difference a - b with its 95 % interval and which side wins (lower is better)."""
+    lines = [f"### Differences with 95 % intervals ({draws} paired bootstrap draws over clips; lower is better)", "",
+             "| condition | a − b | measure | diff | 95 % interval | better |", "|---|---|---|---|---|---|"]
+    for c in comparisons:
+        lines.append(f"| {c['condition']} | {c['a']} − {c['b']} | {c['measure']} | {c['diff']:+.3f} | "
+                     f"[{c['ci95'][0]:+.3f}, {c['ci95'][1]:+.3f}] | {c['better']} |")
+    return "\n".join(lines)
 # Reported, but they do not separate systems on this data (docs/evaluation.md): diagnostics only
 DIAGNOSTICS = [("cca", "CCA (diag.)", "{:.3f}"), ("beat_align", "BeatAlign (diag.)", "{:.3f}"),
                ("diversity", "diversity m", "{:.3f}"), ("arm_angular_velocity", "arm ang. vel. rad/s", "{:.2f}")]

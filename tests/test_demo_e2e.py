@@ -99,3 +99,20 @@ def test_demo_refuses_a_used_workspace(demo):
     work, _ = demo
     r = subprocess.run(TGT + ["demo", f"work={work}", "preset=tiny"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 1 and "is not empty" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_eval_motion_gives_intervals_and_comparisons(demo):
+    work, _ = demo
+    m = json.loads((work / "eval" / "metrics.json").read_text())
+    assert m["bootstrap"]["draws"] == 1000
+    for condition, res in m["results_ci95"].items():
+        for system, ci in res.items():
+            for k, (lo, hi) in ci.items():
+                point = m["results"][condition][system].get(k)
+                assert lo <= hi, (condition, system, k)
+                if point is not None and k not in ("fgd", "fgd_g", "fgd_k"):  # Fréchet draws are biased upwards
+                    assert lo - 1e-9 <= point <= hi + 1e-9 or lo == hi, (condition, system, k, point, lo, hi)
+    pairs = {(c["condition"], c["a"], c["b"], c["measure"]) for c in m["comparisons"]}
+    assert ("text", "ours", "random", "fgd") in pairs and ("speech", "ours", "random", "fgd_k") in pairs
+    assert all(c["better"] in (c["a"], c["b"], "neither") for c in m["comparisons"])
+    assert "Differences with 95 % intervals" in (work / "eval" / "report.md").read_text()
