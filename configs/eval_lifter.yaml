@@ -27,6 +27,7 @@ lift:                          # the `tgt lift` options of the chain (as in conf
   outlier_span: 20
   outlier_min_2d: 0.25
   outlier_min_3d_m: 0.06
+  exact_confidence: 1.0
   smooth_window: 5
   smooth_2d: none
   smooth_2d_lambda: 10.0
@@ -36,6 +37,8 @@ lift:                          # the `tgt lift` options of the chain (as in conf
   smooth_3d_auto: false
   smooth_3d_gcv_factor: 1.0
   model_rate: true
+  model_rate_tolerance: 0.1
+  repair_depth_only: true
   smooth_3d_trunk_lambda: 0.0
   one_euro_min_cutoff: 1.0
   one_euro_beta: 0.5

@@ -19,6 +19,8 @@ outlier_sigma: 2.0             # outliers: beyond n sigma of an exponentially we
 outlier_span: 20               # ... of this span in frames ...
 outlier_min_2d: 0.25           # ... and further than this many neck-to-shoulder lengths (2D) ...
 outlier_min_3d_m: 0.06         # ... or this many metres (3D) from it
+exact_confidence: 1.0          # 2D joints at or above this confidence are exact (mocap projected, eval lifter):
+                               # never 2D outliers; above 1 (e.g. 2): test every joint (before issue 27)
 smooth_window: 5               # Savitzky-Golay window (order 2) of smooth_3d=savgol; 0 or 1 = off
 smooth_2d: none                # filter of the 2D before lifting: none | whittaker | one_euro | savgol
 smooth_2d_lambda: 10.0         # Whittaker smoothness of the 2D (larger = smoother; docs/lifting.md)
@@ -29,7 +31,10 @@ smooth_3d_confidence_ref: 0.3  # smooth_3d_lambda holds at this median (1 - conf
                                # clips less (exact 2D: none), less sure up to 3x more; 0 = off
 smooth_3d_auto: false          # instead: the 3D smoothness per clip by GCV on the 2D (measured worse) ...
 smooth_3d_gcv_factor: 1.0      # ... times this (docs/lifting.md, "Frame rate and smoothing")
-model_rate: true               # the temporal network sees the 2D resampled to the rate it was trained at
+model_rate: true               # the temporal network sees the 2D resampled to the rate it was trained at ...
+model_rate_tolerance: 0.1      # ... unless the clip's rate is within this fraction of it (24 fps goes in as it is)
+repair_depth_only: true        # xy_from_2d lifters: the 3D outlier repair tests and replaces only the depth of
+                               # joints seen in 2D (their x, y are the 2D's); false: x, y, z (before issue 27)
 smooth_3d_trunk_lambda: 0.0    # Whittaker smoothness of the trunk joints (spine, neck, shoulders, hips); 0 = as
                                # smooth_3d_lambda (measured, not adopted: docs/decisions/temporal-lifter.md)
 one_euro_min_cutoff: 1.0       # One-Euro: cutoff at rest, Hz ...

@@ -37,10 +37,14 @@ SEED = 4711  # not a seed the demo (0, +1000s) or the documented checks use
 TALKS = 20
 HELDOUT_TALKS = 6
 # the training budget: 8 epochs of 150 batches of 64 windows (about 15 min on 2 shared cores), early stopping as configured
-TRAIN_ARGS = ["max_epochs=8", "steps_per_epoch=150", "threads=1"]
+# hanging, swinging arms (augment.moving_arm_prob, rest_arm_share): the synthetic speakers always hold their hands in
+# front; real speakers also let them hang (docs/lifting.md, "Packaged lifter"; chosen on synthetic held-out motion)
+TRAIN_ARGS = ["max_epochs=8", "steps_per_epoch=150", "threads=1", "augment.moving_arm_prob=0.2",
+              "augment.rest_arm_share=1.0"]
 RATES = (15, 25, 30, 60, 120)
 REALDATA = ROOT.parent / "shared" / "realdata" / "mocap"
 BVH_FILES = ("pymo_AV_8Walk_Meredith_HVHA_Rep1.bvh", "dme_blender_example.bvh")
+KINECT = ROOT.parent / "shared" / "realdata" / "kinect_laban" / "captures"  # 3 real talking-gesture captures
 
 
 def tgt(*argv: str) -> None:
@@ -75,7 +79,22 @@ def real_figures(model_dir: Path) -> dict:
         rows = rate_check(model_dir, files, RATES, noisy=noisy)
         out["noisy" if noisy else "exact"] = rows
     out["files"] = [f.name for f in files]
+    out["per_file"] = per_file_figures(model_dir, files + ([KINECT] if KINECT.is_dir() else []))
     return out
+
+
+def per_file_figures(model_dir: Path, inputs: list[Path]) -> list[dict]:
+    """`tgt eval lifter input=<it>` with every default (exact 2D, thinned to 25 fps or below, the packaged
+    lifter, the whole `tgt lift` chain): the issue's check, one row per real file (or folder)."""
+    from tgt_dataset.lifting.stage import run_eval_lifter
+
+    rows = []
+    for p in inputs:
+        res = run_eval_lifter(model_dir, [p], device="cpu")
+        rows.append({"input": p.name, "mpjpe_mm": res.mpjpe_mm["lifter"], "p_mpjpe_mm": res.p_mpjpe_mm["lifter"],
+                     "jerk_ratio": res.jerk_ratio["lifter"], "accel_ratio": res.accel_ratio["lifter"],
+                     "fps": res.fps, "poses": res.poses})
+    return rows
 
 
 def heldout_figures(model_dir: Path, heldout: Path, work: Path) -> dict:
@@ -110,7 +129,9 @@ def card_md(info: dict) -> str:
         f"- Model: temporal, receptive field {info['receptive_field']} frames at {info['fps']:.0f} fps, "
         f"{info['parameters']:,} parameters; `model.pt` sha256 {info['sha256']['model.pt'][:16]}...",
         f"- Data: synthetic only, `tgt synth talks={info['talks']} seed={info['seed']}` (its true 3D; "
-        f"{info['train_poses']:,} training frames), validation on 20 % of its speakers.",
+        f"{info['train_poses']:,} training frames), validation on 20 % of its speakers; each training window's "
+        "arms varied (mirror, proportions, rotations) and, with probability 0.2 per arm, replaced by a hanging, "
+        "swinging one (`augment.moving_arm_prob`).",
         f"- Training: `tgt train lifter data=[<synth>/corpus] seed={info['seed']} {' '.join(TRAIN_ARGS)}`; "
         f"{info['epochs']} epochs, best validation MPJPE {info['best_val_mpjpe_mm']:.1f} mm; "
         f"{info['train_seconds']:.0f} s on 2 shared CPU cores.",
@@ -129,13 +150,24 @@ def card_md(info: dict) -> str:
         f"{h['lift_detector_2d']['mpjpe_mm']:.1f} / {h['lift_detector_2d']['p_mpjpe_mm']:.1f} mm, jerk ratio "
         f"{h['lift_detector_2d']['jerk_ratio']:.2f}",
         "",
-        "## Real BVH motion capture never seen in training (../shared/realdata/mocap/, resampled from 120 fps)",
+        "## Real motion capture never seen in training (../shared/realdata/mocap/ BVH, kinect_laban/captures)",
     ]
     r = f["real"]
     if "skipped" in r:
         lines.append(f"- skipped: {r['skipped']}")
     else:
         lines.append(f"Files: {', '.join(r['files'])} (a walk and a CMU-rig example; not co-speech).")
+        lines.append("")
+        lines.append("`tgt eval lifter input=<file>` (every default: exact 2D, held-out cameras, the `tgt lift` chain; "
+                     "the issue's bar: P-MPJPE at most 45 mm, jerk ratio 0.8-1.2); measured, never tuned on:")
+        lines.append("")
+        lines.append("| input | fps | MPJPE mm | P-MPJPE mm | jerk ratio | acceleration ratio |")
+        lines.append("|---|---:|---:|---:|---:|---:|")
+        for row in r.get("per_file", []):
+            lines.append(f"| {row['input']} | {row['fps']:.0f} | {row['mpjpe_mm']:.1f} | {row['p_mpjpe_mm']:.1f} | "
+                         f"{row['jerk_ratio']:.2f} | {row['accel_ratio']:.2f} |")
+        lines.append("")
+        lines.append("The BVH files resampled to each rate (`rate.rate_check`, one camera per 10 s):")
         lines.append("")
         lines.append("| fps | 2D | MPJPE mm | P-MPJPE mm | jerk ratio | acceleration ratio |")
         lines.append("|---:|---|---:|---:|---:|---:|")

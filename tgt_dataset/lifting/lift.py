@@ -30,6 +30,8 @@ class LiftParams:
     outlier_span: int = 20
     outlier_min_2d: float = 0.25  # ... and the jump must exceed this many neck-to-shoulder lengths
     outlier_min_3d_m: float = 0.06  # ... or this many metres in 3D
+    exact_confidence: float = 1.0  # 2D joints at or above this confidence count as exact: never 2D outliers (no
+    # confidence given = 1; a detector's stays below 1); above 1 (e.g. 2): test every joint as before issue 27
     smooth_window: int = 5  # Savitzky-Golay window (order 2) of smooth_3d=savgol
     smooth_2d: str = "none"  # filter of the 2D before lifting: none | whittaker | one_euro | savgol
     smooth_2d_lambda: float = 10.0  # Whittaker smoothness of the 2D (frames; larger = smoother)
@@ -41,7 +43,11 @@ class LiftParams:
     smooth_3d_auto: bool = False  # instead: the 3D smoothness per clip by GCV on the cleaned 2D (rate.gcv_lambda);
     # measured worse on detector 2D (docs/lifting.md, "Frame rate and smoothing")
     smooth_3d_gcv_factor: float = 1.0  # ... the GCV lambda times this
-    model_rate: bool = True  # the temporal network sees the 2D resampled to the rate it was trained at
+    model_rate: bool = True  # the temporal network sees the 2D resampled to the rate it was trained at ...
+    model_rate_tolerance: float = 0.1  # ... unless the clip's rate is within this fraction of it (24 fps, thinned
+    # 120-fps mocap, goes in as it is: resampling low-passes the 2D and costs the depth its fast motion)
+    repair_depth_only: bool = True  # with xy_from_2d: the 3D outlier repair tests and replaces only the depth of
+    # joints seen in 2D (their x, y are the 2D's, already repaired in 2D); false: all of x, y, z (before issue 27)
     smooth_3d_trunk_lambda: float = 0.0  # Whittaker smoothness of the trunk joints (spine, neck, shoulders, hips),
     # whose motion relative to the pelvis is slow in people; 0 = as smooth_3d_lambda
     one_euro_min_cutoff: float = 1.0  # One-Euro: cutoff at rest, Hz ...
@@ -168,6 +174,10 @@ def lift_clip(lifter: Lifter, uv: np.ndarray, confidence: np.ndarray | None, par
     unit = _shoulder_length(uv)
     min_dev = params.outlier_min_2d * unit if np.isfinite(unit) else 0.0
     out2d = outlier_mask(uv, params.outlier_sigma, span, min_dev)
+    if params.exact_confidence <= 1.0:
+        # 2D given as exact (confidence 1: projected motion capture, the `tgt eval lifter` protocol) has no
+        # detector glitches; a fast real movement there is not one to cut (the 3D would lose its jerk)
+        out2d &= ~(conf >= params.exact_confidence)
     uv[out2d] = np.nan
     seen_conf = np.where(observed & ~out2d, conf, 0.0)
     if params.smooth_2d != "none":
@@ -187,22 +197,35 @@ def lift_clip(lifter: Lifter, uv: np.ndarray, confidence: np.ndarray | None, par
     has_neck = ~np.isnan(uv_net[:, J("neck")]).any(-1)
     n_shoulders = (~np.isnan(uv_net[:, [J("l_shoulder"), J("r_shoulder")]]).any(-1)).sum(-1)
     ok = (has_neck & (n_shoulders >= 1)) | (n_shoulders == 2)
+    normalisable = ok.copy()  # the frames whose seen joints get x, y from the 2D (xy_from_2d)
     if lifter.temporal and ok.any():
         ok = np.ones(t, bool)
     pose = np.full((t, 13, 3), np.nan)
     if ok.any():
         conf_net = np.where(np.isnan(uv_net).any(-1), 0.0, conf)
-        if lifter.temporal and params.model_rate and not same_rate(fps, lifter.fps) and t > 1:
+        if (lifter.temporal and params.model_rate and t > 1
+                and not same_rate(fps, lifter.fps, params.model_rate_tolerance)):
             pose = _predict_at_model_rate(lifter, uv_net, conf_net, float(fps), params.batch_size)
         else:
             pose = lifter.predict_sequence(uv_net, conf_net, params.batch_size)
 
     # 3D repair: outliers replaced by interpolation, then light smoothing.
     out3d = outlier_mask(pose, params.outlier_sigma, span, params.outlier_min_3d_m)
+    xy_seen = np.zeros((t, 13), bool)
+    if lifter.xy_from_2d and params.repair_depth_only:
+        # x, y of the joints seen in 2D are the 2D's, already cleaned of outliers above: only their depth is
+        # tested and repaired, so fast real motion that the 2D shows is not cut as a 3D "jump"
+        xy_seen = np.isfinite(uv_net).all(-1) & normalisable[:, None]
+        xy_seen[:, [J("pelvis"), J("spine")]] = False
+        out_z = outlier_mask(pose[..., 2:], params.outlier_sigma, span, params.outlier_min_3d_m)
+        out3d = np.where(xy_seen, out_z, out3d)
     out3d[:, J("pelvis")] = False
+    xy_before = pose[..., :2].copy()
     pose[out3d] = np.nan
     pose, _ = interpolate_gaps(pose, max(max_gap, 2))
     pose = pose.astype(np.float64)
+    keep = (xy_seen & out3d)[..., None]
+    pose[..., :2] = np.where(keep, xy_before, pose[..., :2])
     direct = observed & ~out2d
     if upper:
         direct[:, [J("pelvis"), J("l_hip"), J("r_hip")]] = False
