@@ -24,7 +24,6 @@ import argparse
 import hashlib
 import json
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -208,11 +207,9 @@ def main() -> None:
             hist = json.loads((args.out / "training.json").read_text())
             tgt("synth", f"talks={HELDOUT_TALKS}", f"seed={SEED + 1}", f"out={tmp / 'heldout'}", "workers=1",
                 "progress=false", "overwrite=true")
-            try:
-                commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
-                                        text=True).stdout.strip()
-            except OSError:
-                commit = ""
+            from tgt_dataset.provenance import git_commit
+
+            commit = git_commit()  # "+dirty" when the tree differs from HEAD
             res = lifter.extras.get("result", {})
             info = {
                 "what": "the packaged default lifter of tgt (docs/lifting.md, Packaged lifter)",
