@@ -18,6 +18,8 @@ from . import metrics as M
 # measures where lower is better, as `comparisons` reads them; acceleration and jerk are compared by their
 # distance to the truth's (|log(system / truth)|)
 LOWER_IS_BETTER = ("fgd", "fgd_g", "fgd_k", "speed_hellinger", "acceleration_error", "jerk_error")
+# appropriateness (evaluation/appropriateness.py): higher is better; type_f1_gap = type_f1 - type_f1_mismatched
+HIGHER_IS_BETTER = ("type_f1_words", "type_f1", "type_f1_gap", "concept_accuracy")
 RAW_FRAMES = 3000  # frames drawn for FGD_g / FGD_k, whatever the clips hold (a Fréchet distance grows as its
 # sample shrinks: one count for every system keeps their values comparable)
 
@@ -30,6 +32,9 @@ class ClipStats:
     fgd_features: list[np.ndarray] | None  # per clip (windows, d) autoencoder features, or None (no FGD)
     poses: "Pool"  # per clip (T, 3J) root-relative joint positions, NaN columns dropped
     velocities: "Pool"  # per clip (T-1, 3J) m/s
+    # appropriateness counts per clip: "type_f1_words" / "type_f1" / "type_f1_mismatched": (n, 3, 4) confusions,
+    # "concept_accuracy": (n, 2) hits and truth gestures (evaluation/appropriateness.py)
+    counts: dict | None = None
 
 
 def root_relative(motion: np.ndarray) -> np.ndarray:
@@ -40,17 +45,17 @@ def root_relative(motion: np.ndarray) -> np.ndarray:
 
 
 def clip_stats(motions: list[np.ndarray], fps: float, fgd_features: list[np.ndarray] | None,
-               keep_columns: np.ndarray) -> ClipStats:
-    counts = []
+               keep_columns: np.ndarray, counts: dict | None = None) -> ClipStats:
+    speed = []
     for m in motions:
         s = M.joint_speeds(m, fps).ravel()
         s = np.clip(s[np.isfinite(s)], M.SPEED_BINS[0], M.SPEED_BINS[-1] - 1e-9)
-        counts.append(np.histogram(s, bins=M.SPEED_BINS)[0])
+        speed.append(np.histogram(s, bins=M.SPEED_BINS)[0])
     poses = [root_relative(m).reshape(len(m), -1)[:, keep_columns] for m in motions]
     vel = [np.diff(p, axis=0) * fps for p in poses]
     return ClipStats(np.array([M.average_acceleration(m, fps) for m in motions]),
-                     np.array([M.average_jerk(m, fps) for m in motions]), np.asarray(counts, float),
-                     fgd_features, Pool(poses), Pool(vel))
+                     np.array([M.average_jerk(m, fps) for m in motions]), np.asarray(speed, float),
+                     fgd_features, Pool(poses), Pool(vel), counts)
 
 
 def finite_columns(motions: list[np.ndarray]) -> np.ndarray:
@@ -126,6 +131,23 @@ def measures(sys: ClipStats, gt: ClipStats, idx: np.ndarray, rng, raw_frames: in
     for k in ("fgd_g", "fgd_k", "fgd"):
         if k in g_sys and k in g_gt:
             out[k] = frechet_of(g_gt[k], g_sys[k])
+    out.update(appropriateness(sys.counts, idx))
+    return out
+
+
+def appropriateness(counts: dict | None, idx: np.ndarray) -> dict:
+    """The appropriateness measures of the clips idx from their per-clip counts (pooled, as the point value)."""
+    from .appropriateness import f1_from_confusion
+
+    out = {}
+    for k, arr in (counts or {}).items():
+        total = np.asarray(arr)[idx].sum(0)
+        if k == "concept_accuracy":
+            out[k] = float(total[0] / total[1]) if total[1] else float("nan")
+        else:
+            out[k] = f1_from_confusion(total)
+    if "type_f1" in out and "type_f1_mismatched" in out:
+        out["type_f1_gap"] = out["type_f1"] - out["type_f1_mismatched"]
     return out
 
 
@@ -133,7 +155,7 @@ def bootstrap(stats: dict[str, ClipStats], gt: ClipStats, n_boot: int, seed: int
               pairs: list[tuple[str, str]]) -> tuple[dict, list[dict]]:
     """({system: {measure: [lo, hi]}}, comparisons): 95 % percentile intervals over n_boot paired draws of clips,
     and for each (a, b) in pairs and each measure, diff = a - b on all clips with its interval; `better` names the
-    system whose side of 0 the whole interval lies on (lower is better, LOWER_IS_BETTER), else "neither"."""
+    system whose side of 0 the whole interval lies on (LOWER_IS_BETTER, HIGHER_IS_BETTER), else "neither"."""
     from threadpoolctl import threadpool_limits
 
     # thousands of small covariances and eigenvalue problems: one BLAS thread each is ~30x faster than
@@ -163,11 +185,16 @@ def _bootstrap(stats, gt, n_boot, seed, pairs):
         if a not in stats or b not in stats:
             continue
         for k in full[a]:
-            if k not in full[b] or k not in LOWER_IS_BETTER:
+            if k not in full[b] or k not in LOWER_IS_BETTER + HIGHER_IS_BETTER:
                 continue
             diffs = np.array([da[k] - db[k] for da, db in zip(draws[a], draws[b])])
+            if not np.isfinite(diffs).any():
+                continue
             lo, hi = float(np.nanpercentile(diffs, 2.5)), float(np.nanpercentile(diffs, 97.5))
-            better = a if hi < 0 else b if lo > 0 else "neither"
+            if k in HIGHER_IS_BETTER:
+                better = a if lo > 0 else b if hi < 0 else "neither"
+            else:
+                better = a if hi < 0 else b if lo > 0 else "neither"
             comparisons.append({"a": a, "b": b, "measure": k, "diff": float(full[a][k] - full[b][k]),
                                 "ci95": [lo, hi], "better": better})
     return {"point": full, "ci95": ci}, comparisons

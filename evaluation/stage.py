@@ -20,6 +20,7 @@ from tgt_dataset.provenance import sha256_input
 from tgt_dataset.safe_ids import id_path
 
 from . import bootstrap as B
+from .appropriateness import clip_counts, entry_concepts, shares_of
 from . import metrics as M
 from .external import NpyLayout, SystemFolder, split_system
 from .fgd import FGDConfig, FGDModel, train_autoencoder
@@ -280,7 +281,11 @@ def eval_motion_command(cfg: dict) -> None:
                                                 set(corpus_keys(corpus, [s.id for s in segs])), fgd_dir, fps)
         if not floor:
             log.warning("no training truth found for the noise-floor row (set noise_floor_corpus=<corpus>)")
-    results, spread, samples, results_ci, comparisons = {}, {}, {}, {}, []
+    results, spread, samples, results_ci, comparisons, type_shares = {}, {}, {}, {}, [], {}
+    gestures_of: dict = {}
+    for g_ in corpus.gestures():
+        gestures_of.setdefault(g_.segment, []).append(g_)
+    concepts = entry_concepts(o.libraries) if systems and o.libraries and Path(o.libraries).exists() else {}
     from tqdm import tqdm
 
     for condition in o.conditions:
@@ -290,8 +295,9 @@ def eval_motion_command(cfg: dict) -> None:
                          "own speech)")
             continue
         per_seed = {s: {seed: [] for seed in seeds} for s in systems}
+        plans = {s: [] for s in systems}  # (plan, words) of the first seed, for the appropriateness measures
         others = {f.name: [] for f in folders} if condition == "speech" else {}
-        onsets, gt_onsets, used_gt = [], [], []
+        onsets, gt_onsets, used_gt, used_segs = [], [], [], []
         for seg, g in tqdm(list(zip(segs, gt)), desc=f"eval {condition}", unit="clip"):
             kf = np.zeros(0)
             speech = None
@@ -311,12 +317,15 @@ def eval_motion_command(cfg: dict) -> None:
                 kf, _ = audio_keyframes(speech.audio, speech.sample_rate, fps=fps)
             onsets.append(kf / fps)
             used_gt.append(g)
+            used_segs.append(seg)
             analysis = gen.analyse(speech) if speech is not None and {"ours", "ours_paper"} & set(systems) else None
             for s in systems:
                 method = {"ours_paper": "ours"}.get(s, s)
                 for seed in seeds:
-                    per_seed[s][seed].append(gen.generate(method=method, seed=seed, speech=speech,
-                                                          config=configs[s], analysis=analysis).positions)
+                    mo = gen.generate(method=method, seed=seed, speech=speech, config=configs[s], analysis=analysis)
+                    per_seed[s][seed].append(mo.positions)
+                    if seed == seeds[0]:
+                        plans[s].append((mo.plan, len(mo.speech.words)))
             for f in folders if condition == "speech" else ():
                 others[f.name].append(f.motion(seg.id, fps, len(g), video=seg.video, start=float(seg.start)))
             if condition == "speech":
@@ -341,12 +350,17 @@ def eval_motion_command(cfg: dict) -> None:
         for name, motions in others.items():
             res[name] = system_metrics(motions, used_gt, fps, onsets, fgd, aligned, body)
             sd[name] = {k: 0.0 for k in res[name]}
+        counts = {s: clip_counts(used_segs, plans[s], gestures_of, aligned, fps, concepts,
+                                 [len(m) for m in per_seed[s][seeds[0]]]) for s in systems}
         ci, comp = intervals(used_gt, {s: per_seed[s][seeds[0]] for s in systems} | others, floor, fps, fgd,
                              o.bootstrap, o.seed, [(a, b) for a in ("ours", "ours_paper")
-                                                   for b in ("random", "robot", *others)])
+                                                   for b in ("random", "robot", *others)], counts)
         for s, point in ci["point"].items():
-            for k in ("fgd_g", "fgd_k"):
-                res.setdefault(s, {})[k] = point[k]
+            for k in ("fgd_g", "fgd_k", *APPROPRIATENESS):
+                if k in point and (s != "ground_truth" or k in ("fgd_g", "fgd_k")):
+                    res.setdefault(s, {})[k] = point[k]
+        type_shares[condition] = {s: shares_of(c["type_f1_words"].sum(0)) for s, c in counts.items()
+                                  if "type_f1_words" in c}
         results_ci[condition] = ci["ci95"]
         comparisons += [{"condition": condition, **c} for c in comp]
         results[condition], spread[condition] = res, sd
@@ -359,7 +373,7 @@ def eval_motion_command(cfg: dict) -> None:
     with artifact_writer(o.out, "eval_motion", inputs=inputs, config=cfg, overwrite=o.overwrite) as w:
         w.write_json("metrics.json", {
             "results": results, "results_sd": spread, "seeds": seeds, "fps": fps,
-            "results_ci95": results_ci, "comparisons": comparisons,
+            "results_ci95": results_ci, "comparisons": comparisons, "type_shares": type_shares,
             "bootstrap": {"draws": o.bootstrap, "seed": o.seed, "raw_frames": B.RAW_FRAMES,
                           "note": "paired over clips (one draw serves every system and the truth); generated systems "
                                   f"with their first generation seed ({seeds[0]}); FGD_g / FGD_k on "
@@ -373,6 +387,11 @@ def eval_motion_command(cfg: dict) -> None:
                          "note": "no evaluated segment is in any model's or library's provenance"},
             "presets": {"ours": asdict(base), "ours_paper": asdict(configs["ours_paper"])}})
         table = report_table(results, fgd_prov, spread if len(seeds) > 1 else None)
+        for condition, by_sys in type_shares.items():
+            for name, sh in by_sys.items():
+                table += (f"\n\ntype shares of the words ({condition}, {name}): shown "
+                          + " ".join(f"{k} {v:.2f}" for k, v in sh["shown"].items()) + "; truth "
+                          + " ".join(f"{k} {v:.2f}" for k, v in sh["truth"].items()))
         if comparisons:
             table += "\n\n" + comparisons_table(comparisons, o.bootstrap)
         plots = write_plots(w, samples, fps)
@@ -386,10 +405,17 @@ COLUMNS = [("acceleration", "accel m/s²", "{:.2f}"), ("jerk", "jerk m/s³", "{:
            ("speed_hellinger", "speed Hellinger ↓", "{:.3f}"), ("fgd", "FGD ↓", "{:.1f}"),
            ("fgd_arms", "FGD arms on one body ↓", "{:.1f}"), ("fgd_g", "FGD_g poses ↓", "{:.3f}"),
            ("fgd_k", "FGD_k velocities ↓", "{:.2f}")]
+# appropriateness (evaluation/appropriateness.py), higher is better
+APPROPRIATENESS = ("type_f1_words", "type_f1", "type_f1_mismatched", "type_f1_gap", "concept_accuracy")
+FIT_COLUMNS = [("type_f1_words", "type F1 words ↑", "{:.3f}"), ("type_f1", "type F1 frames ↑", "{:.3f}"),
+               ("type_f1_mismatched", "… mismatched speech", "{:.3f}"),
+               ("type_f1_gap", "own − mismatched ↑", "{:+.3f}"),
+               ("concept_accuracy", "concept accuracy ↑", "{:.3f}")]
 
 
 def intervals(gt: list[np.ndarray], systems: dict[str, list[np.ndarray]], floor: list[np.ndarray], fps: float,
-              fgd: FGDModel | None, n_boot: int, seed: int, pairs) -> tuple[dict, list[dict]]:
+              fgd: FGDModel | None, n_boot: int, seed: int, pairs,
+              counts: dict[str, dict] | None = None) -> tuple[dict, list[dict]]:
     """The paired bootstrap of evaluation/bootstrap.py over the evaluated clips ({"point", "ci95"}, comparisons);
     the noise floor (other clips, not paired) gets its FGD_g / FGD_k point values only."""
     from .bootstrap import clip_stats, finite_columns, frechet, measures
@@ -399,16 +425,16 @@ def intervals(gt: list[np.ndarray], systems: dict[str, list[np.ndarray]], floor:
     keep = finite_columns(everything)
     missing = sorted(set().union(*(missing_features(m) for m in everything))) if fgd is not None else []
 
-    def stats(motions):
+    def stats(motions, name=None):
         feats = None
         if fgd is not None:  # a clip shorter than the FGD window has no features of its own
             feats = [fgd.features([m], missing) if len(m) >= fgd.cfg.window else None for m in motions]
             dim = next((f.shape[1] for f in feats if f is not None), 0)
             feats = [f if f is not None else np.zeros((0, dim), np.float32) for f in feats]
-        return clip_stats(motions, fps, feats, keep)
+        return clip_stats(motions, fps, feats, keep, (counts or {}).get(name))
 
     truth = stats(gt)
-    all_stats = {"ground_truth": truth, **{s: stats(ms) for s, ms in systems.items() if len(ms) == len(gt)}}
+    all_stats = {"ground_truth": truth, **{s: stats(ms, s) for s, ms in systems.items() if len(ms) == len(gt)}}
     if n_boot:
         ci, comp = B.bootstrap(all_stats, truth, n_boot, seed, pairs)
     else:
@@ -428,7 +454,8 @@ def intervals(gt: list[np.ndarray], systems: dict[str, list[np.ndarray]], floor:
 
 def comparisons_table(comparisons: list[dict], draws: int) -> str:
     """Markdown: each difference a - b with its 95 % interval and which side wins (lower is better)."""
-    lines = [f"### Differences with 95 % intervals ({draws} paired bootstrap draws over clips; lower is better)", "",
+    lines = [f"### Differences with 95 % intervals ({draws} paired bootstrap draws over clips; FGD, speed, accel / jerk "
+             "errors: lower is better; type F1, concept accuracy: higher)", "",
              "| condition | a − b | measure | diff | 95 % interval | better |", "|---|---|---|---|---|---|"]
     for c in comparisons:
         lines.append(f"| {c['condition']} | {c['a']} − {c['b']} | {c['measure']} | {c['diff']:+.3f} | "
@@ -447,7 +474,8 @@ def report_table(results: dict, fgd_prov, spread: dict | None = None) -> str:
         gt = res.get("ground_truth", {})
         lines += [f"### {'held-out text (TTS speech)' if condition == 'text' else 'held-out clips, their own speech'}",
                   ""]
-        for title, columns in (("", COLUMNS), ("diagnostics (they do not separate systems here)", DIAGNOSTICS)):
+        for title, columns in (("", COLUMNS), ("appropriateness: does the gesture fit what is said", FIT_COLUMNS),
+                               ("diagnostics (they do not separate systems here)", DIAGNOSTICS)):
             cols = [c for c in columns if any(c[0] in r for r in res.values())]
             if not cols:
                 continue

@@ -116,3 +116,8 @@ def test_eval_motion_gives_intervals_and_comparisons(demo):
     assert ("text", "ours", "random", "fgd") in pairs and ("speech", "ours", "random", "fgd_k") in pairs
     assert all(c["better"] in (c["a"], c["b"], "neither") for c in m["comparisons"])
     assert "Differences with 95 % intervals" in (work / "eval" / "report.md").read_text()
+    ours = m["results"]["speech"]["ours"]
+    assert 0.0 <= ours["type_f1_words"] <= 1.0 and "type_f1_mismatched" in ours and "concept_accuracy" in ours
+    assert "type_f1_words" not in m["results"]["speech"].get("robot", {})
+    shares = m["type_shares"]["speech"]["ours"]
+    assert abs(sum(shares["shown"].values()) - 1) < 1e-6 and abs(sum(shares["truth"].values()) - 1) < 1e-6
