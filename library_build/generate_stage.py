@@ -176,13 +176,34 @@ def generate_command(cfg: dict) -> None:
         motion = gen.generate(o.text, method=method, seed=o.seed)
     t2 = time.perf_counter()
     from .generate_outputs import write_outputs
+    from .motion_stats import compare
+    from .motion_stats import line as stats_line
 
+    stats = _library_motion_stats(o.libraries)
+    against = compare(motion.positions, motion.fps, stats) if stats else None
     with artifact_writer(o.out, "generate", inputs=inputs, config=cfg, overwrite=o.overwrite) as w:
         files = write_outputs(w, motion, video=o.video, recording=o.recording)
+        if against:
+            w.write_json("motion_stats.json", against)
+            files["motion_stats"] = "motion_stats.json"
     log.info("loaded models in %.0f ms; wrote %s", 1000 * (t1 - t0), ", ".join(files.values()))
     print(f"outputs in {o.out}: " + ", ".join(sorted(files.values())))
+    if against:
+        print(stats_line(against))
     print(f"generated {motion.duration:.2f} s of motion for {len(motion.speech.words)} words in "
           f"{1000 * (t2 - t1):.0f} ms")
+
+
+def _library_motion_stats(libraries) -> dict:
+    """The libraries' manifest's motion_stats ({} for libraries built before they were kept)."""
+    import json
+
+    from .library import MANIFEST
+
+    try:
+        return json.loads((Path(libraries) / MANIFEST).read_text()).get("motion_stats") or {}
+    except (OSError, ValueError, TypeError):
+        return {}
 
 
 PRESET_KEYS = ("blend", "smooth_sigma", "rest_frames", "window", "sample", "join", "rest_pause_s", "torso_sigma",

@@ -28,6 +28,7 @@ from .heldout import SEGMENTS_FILE, corpus_split_ids, resolve_split, segment_rec
 from .clips import Limits, extract_clips, screen, select_source
 from .imagistic import Embedder, ImagisticParams, TextEmbedder, build_imagistic_library
 from .library import FORMAT, MANIFEST, NAMES
+from .motion_stats import corpus_motion_stats
 from .no_gesture import NoGestureParams, build_no_gesture_library
 
 log = logging.getLogger(__name__)
@@ -97,6 +98,8 @@ def build_libraries(corpus, out, libraries=NAMES, *, fps: float = 25.0, stream: 
             "format": FORMAT, "fps": float(fps), "skeleton": "canonical", "space": "root_rel_m",
             "joints": list(CANONICAL.joint_names), "encoder": encoder, "stream": stream, "source": source,
             "libraries": {n: _counts(b.stats) for n, b in built.items()},
+            # the truth statistics `tgt generate` compares its output with (library_build/motion_stats.py)
+            "motion_stats": corpus_motion_stats([c.motion for c in clips], fps),
         }
         used = segment_record(corp, gestures["segment"].astype(str).unique(), split)
         w.write_json(SEGMENTS_FILE, used)

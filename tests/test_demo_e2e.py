@@ -53,6 +53,8 @@ def test_generated_files_open_in_their_tools(demo):
     rows = (out / "motion_kinect.csv").read_text().splitlines()
     assert len(rows) == m["positions"].shape[0] and len(rows[0].split(",")) == 102
     assert (out / "motion.rrd").stat().st_size > 1000 and (out / "speech.wav").is_file()
+    st = json.loads((out / "motion_stats.json").read_text())  # against the libraries' corpus
+    assert st["acceleration_ratio"] > 0 and 0 <= st["speed_hellinger"] <= 1
 
 
 def test_generated_motion_follows_the_plan(demo):
