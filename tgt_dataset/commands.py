@@ -56,6 +56,8 @@ COMMANDS: dict[str, tuple[str, str, str, str | None]] = {
                      "read a study's MTurk results: worker filters, attention checks, every exclusion", None),
     "study analyze": ("evaluation.study.stage:analyze_command", "study_analyze",
                       "medians + bootstrap CIs, Wilcoxon/Holm or binomial tests, plots, report, ranking", None),
+    "export beat": ("tgt_dataset.export.beat_stage:export_beat_command", "export_beat",
+                    "a corpus's segments as BEAT takes (BVH, WAV, TextGrid, semantic labels)", None),
     "release": ("tgt_dataset.release.stage:release_command", "release", "make an immutable versioned dataset release", None),
     "release verify": ("tgt_dataset.release.stage:verify_command", "release_verify", "check a release's checksums", None),
     "demo": ("tgt_dataset.demo:demo_command", "demo", "run the whole pipeline on the embedded synthetic corpus", None),

@@ -3,7 +3,8 @@ a user would type (same configs, same workspace defaults), so every later comman
 
 synth -> ingest -> train lifter -> lift -> annotate import -> annotate aggregate -> (text corpus: synth ->
 annotate import -> annotate aggregate) -> train classifier -> train word-selector -> build-libraries -> generate
--> train fgd-ae -> eval motion -> release"""
+-> train fgd-ae -> eval motion -> (the held-out talks as BEAT takes: export beat -> ingest source=beat -> eval
+classifier) -> release"""
 
 from __future__ import annotations
 
@@ -104,6 +105,12 @@ def demo_steps(o: DemoOptions) -> list[tuple[str, list[str]]]:
         # demo corpus's true 3D (the packaged extractor's own training corpus is not shipped)
         ("eval motion", [f"corpus={heldout}/corpus", f"audio_dir={heldout}/audio", "split=all",
                          f"max_segments={o.eval_segments}", f"noise_floor_corpus={synth}/corpus"]),
+        # the same held-out talks as a dataset that ships its own labels (BEAT's take layout): exported, ingested
+        # with source=beat (labels from the semantic-label files, no crowd), and the text models scored on them
+        ("export beat", [f"corpus={heldout}/corpus"]),
+        ("ingest", ["source=beat", f"input={work_dir(work, 'beat_export')}", f"out={work_dir(work, 'beat_corpus')}"]),
+        ("eval classifier", [f"corpus={work_dir(work, 'beat_corpus')}", "ablation=false",
+                             f"out={work_dir(work, 'eval')}/classifier_beat"]),
         ("release", [f"version={o.release_version}"]),
     ]
     out = []

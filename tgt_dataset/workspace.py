@@ -30,6 +30,8 @@ LAYOUT = {
     "text_annotated": "text_annotated",
     "qa": "qa",  # rerun recordings of `tgt qa annotations` and `tgt qa library`
     "study": "study",  # tgt study export
+    "beat_export": "exports/beat",  # tgt export beat
+    "beat_corpus": "beat_corpus",  # tgt demo: the BEAT export ingested with source=beat
 }
 
 

@@ -42,6 +42,7 @@ OPTIONS = {  # command -> the frozen dataclass its handler builds from the confi
     "study analyze": "evaluation.study.stage:AnalyzeOptions",
     "release": "tgt_dataset.release.stage:ReleaseOptions",
     "release verify": "tgt_dataset.release.stage:VerifyOptions",
+    "export beat": "tgt_dataset.export.beat_stage:ExportBeatOptions",
     "demo": "tgt_dataset.demo:DemoOptions",
 }
 MANDATORY = {  # values for the `???` keys

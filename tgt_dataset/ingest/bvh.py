@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import math
+import re
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -312,12 +313,22 @@ def body_extent(bvh: BvhMotion) -> float:
     return float((rest.max(axis=0) - rest.min(axis=0)).max())
 
 
+UPPER_BODY_M = 0.9  # rest-pose extent of a rig without legs (hips to head, arms hanging to below the hips)
+_LEG = re.compile(r"knee|leg|foot|toe|ankle|shin|calf|thigh|heel", re.I)
+_ARM = re.compile(r"shoulder|elbow|wrist|hand|arm|clavicle", re.I)
+
+
 def detect_unit(bvh: BvhMotion) -> str:
-    """The unit (key of UNITS) that makes the rest-pose body closest to BODY_HEIGHT_M (see module doc)."""
+    """The unit (key of UNITS) that makes the rest-pose body closest to BODY_HEIGHT_M (see module doc), or to
+    UPPER_BODY_M for a rig with arms and no leg joint (tgt's own 13-joint export, upper-body captures): measured
+    against a full body, such a rig in centimetres reads as inches."""
     e = body_extent(bvh)
     if e <= 0:
         return "m"
-    return min(UNITS, key=lambda u: abs(math.log(e * UNITS[u] / BODY_HEIGHT_M)))
+    names = bvh.joint_names
+    upper = any(_ARM.search(n) for n in names) and not any(_LEG.search(n) for n in names)
+    ref = UPPER_BODY_M if upper else BODY_HEIGHT_M
+    return min(UNITS, key=lambda u: abs(math.log(e * UNITS[u] / ref)))
 
 
 def _nearest_candidate(rest: np.ndarray, names: list[str], canon: str, target: np.ndarray) -> str | None:
