@@ -17,9 +17,9 @@ import json
 import logging
 from pathlib import Path
 
+from tgt_dataset.corpus_audio import corpus_audio
 from tgt_dataset.errors import TgtError
 from tgt_dataset.provenance import STAGE_FILE
-from tgt_dataset.safe_ids import id_path, unsafe_reason
 from tgt_dataset.workspace import work_path
 
 log = logging.getLogger(__name__)
@@ -98,37 +98,6 @@ def resolve_results(value, work) -> Path:
         return synth
     raise TgtError(f"annotate import: results=auto found no results in the workspace {work} (no batch "
                    f"{batch}, no {synth}); pass results=<MTurk results CSV>")
-
-
-def corpus_audio(corpus) -> dict[str, Path]:
-    """video id -> its audio file, as the corpus records it (`audio.parquet` of each link of an overlay's chain,
-    the nearest first); a corpus inside a `tgt synth` folder without one: that folder's `audio/<video>.wav`."""
-    import pyarrow.parquet as pq
-
-    out: dict[str, Path] = {}
-    for d in corpus.chain:
-        table = Path(d) / "audio.parquet"
-        if not table.is_file():
-            continue
-        try:
-            rows = pq.read_table(table, columns=["video", "file"]).to_pylist()
-        except Exception as e:  # pyarrow raises several unrelated types for a corrupt table
-            raise TgtError(f"{table}: not a readable audio table ({type(e).__name__}); expected columns video, file")
-        for r in rows:
-            v, rel = r.get("video"), r.get("file")
-            if isinstance(v, str) and isinstance(rel, str) and unsafe_reason(rel, separators=True) is None:
-                p = Path(d) / rel
-                if p.is_file():
-                    out.setdefault(v, p)
-    base = Path(corpus.chain[-1])
-    synth = base.parent
-    if (_stage(synth) or {}).get("stage") == "synth" and (synth / "audio").is_dir():
-        for v in corpus.segments_df["video"].unique():
-            if str(v) not in out:
-                p = id_path(synth / "audio", str(v), ".wav", where=synth / "audio", what="video id")
-                if p.is_file():
-                    out[str(v)] = p
-    return out
 
 
 def folder_audio(folder: Path, videos) -> dict[str, Path]:

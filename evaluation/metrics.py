@@ -8,59 +8,15 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import argrelextrema
 
+from tgt_dataset.motion.kinematics import SPEED_BINS, average_acceleration, average_jerk  # noqa: F401 (re-exported)
+from tgt_dataset.motion.kinematics import as_motion as _check
+from tgt_dataset.motion.kinematics import hellinger, joint_speeds, speed_histogram  # noqa: F401 (re-exported)
 from tgt_dataset.skeletons import CANONICAL
 
 ARM_BONES = {  # name -> (parent joint, child joint) on the canonical skeleton
     "l_upper_arm": ("l_shoulder", "l_elbow"), "l_forearm": ("l_elbow", "l_wrist"),
     "r_upper_arm": ("r_shoulder", "r_elbow"), "r_forearm": ("r_elbow", "r_wrist"),
 }
-SPEED_BINS = np.linspace(0.0, 3.0, 31)  # m/s; faster samples land in the last bin
-
-
-def _check(m: np.ndarray) -> np.ndarray:
-    m = np.asarray(m, dtype=np.float64)
-    if m.ndim != 3 or m.shape[-1] != 3:
-        raise ValueError(f"motion must be (frames, joints, 3), got {m.shape}")
-    return m
-
-
-def average_acceleration(motion: np.ndarray, fps: float) -> float:
-    """Mean L2 norm of the second difference × fps², over joints and frames (m/s²)."""
-    m = _check(motion)
-    if len(m) < 3:
-        return float("nan")
-    return float(np.nanmean(np.linalg.norm(np.diff(m, n=2, axis=0), axis=-1)) * fps ** 2)
-
-
-def average_jerk(motion: np.ndarray, fps: float) -> float:
-    """Mean L2 norm of the third difference × fps³ (m/s³)."""
-    m = _check(motion)
-    if len(m) < 4:
-        return float("nan")
-    return float(np.nanmean(np.linalg.norm(np.diff(m, n=3, axis=0), axis=-1)) * fps ** 3)
-
-
-def joint_speeds(motion: np.ndarray, fps: float) -> np.ndarray:
-    """(T-1, J) speed of every joint in m/s."""
-    m = _check(motion)
-    return np.linalg.norm(np.diff(m, axis=0), axis=-1) * fps
-
-
-def speed_histogram(motion: np.ndarray, fps: float, bins: np.ndarray = SPEED_BINS) -> np.ndarray:
-    """Normalised histogram of joint speeds (all joints pooled); the last bin takes everything faster."""
-    s = joint_speeds(motion, fps).ravel()
-    s = np.clip(s[np.isfinite(s)], bins[0], bins[-1] - 1e-9)
-    h, _ = np.histogram(s, bins=bins)
-    return h / max(h.sum(), 1)
-
-
-def hellinger(p: np.ndarray, q: np.ndarray) -> float:
-    """sqrt(1 - Σ sqrt(p q)) for two normalised histograms."""
-    p = np.asarray(p, float) / max(np.sum(p), 1e-12)
-    q = np.asarray(q, float) / max(np.sum(q), 1e-12)
-    return float(np.sqrt(max(0.0, 1.0 - np.sum(np.sqrt(p * q)))))
-
-
 def canonical_correlation(a: np.ndarray, b: np.ndarray, max_components: int = 8) -> float:
     """First canonical correlation between two motions of the same length (flattened joints as features).
 

@@ -33,9 +33,8 @@ class ExportBeatOptions(Common):
 def export_beat_command(cfg: dict) -> None:
     import soundfile as sf
 
-    from annotation.workspace_defaults import corpus_audio
-
     from ..corpus import read_corpus
+    from ..corpus_audio import corpus_audio
     from .bvh import write_bvh
 
     o = build_params(ExportBeatOptions, cfg, "export beat")
