@@ -35,6 +35,9 @@ encoder: null
 fgd_ae: packaged                         # the FGD feature extractor: packaged (evaluation/models/fgd, the same in every
                                          #   install) | <folder> from `tgt train fgd-ae` (e.g. ${ws:fgd_ae}) | null: no
                                          #   FGD; its sha256 and kind are written into metrics.json
+fgd_seeds: packaged                      # the ranking check: every system's FGD under the packaged extractor trained
+                                         #   with 4 other seeds (evaluation/models/fgd_seeds) | <folder of extractors>
+                                         #   | null: none
 npy:                                     # what other systems' .npy joint arrays hold: (frames, joints, 3) or
                                          #   (frames, joints * 3)
   fps: null                              # their frame rate (a .npy has none; GENEA's are 30)

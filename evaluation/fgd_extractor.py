@@ -36,6 +36,24 @@ def resolve(value) -> tuple[Path | None, str | None]:
     return p, "workspace"
 
 
+SEEDS_DIR = Path(__file__).resolve().parent / "models" / "fgd_seeds"  # the packaged extractor trained with other
+# seeds (same data, `scripts/train_default_fgd.py --train-seed K`): `tgt eval motion`'s ranking check
+
+
+def resolve_seeds(value) -> list[Path]:
+    """`fgd_seeds` -> the extra extractors of the ranking check: packaged (evaluation/models/fgd_seeds/*), none,
+    or a folder whose subfolders are `tgt train fgd-ae` outputs."""
+    if value is None or str(value).strip().lower() in ("", "none", "null", "false"):
+        return []
+    root = SEEDS_DIR if str(value).strip() == PACKAGED else Path(str(value))
+    if not root.is_dir():
+        if str(value).strip() == PACKAGED:
+            return []  # an install without them: no ranking check (said in the report)
+        raise InputError(root, "fgd_seeds: expected a folder of FGD extractor folders (each with model.pt and "
+                               "fgd_ae.json), `packaged` or null")
+    return sorted(d for d in root.iterdir() if d.is_dir() and all((d / n).is_file() for n in DEFINING_FILES))
+
+
 def extractor_sha256(folder) -> str:
     """sha256 over the extractor's defining files' names and sha256s."""
     folder = Path(folder)

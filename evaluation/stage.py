@@ -155,6 +155,7 @@ class EvalMotionOptions(MotionOptions):
     corpus: str
     audio_dir: str
     fgd_ae: str | None = "packaged"  # evaluation/fgd_extractor.py: packaged | <folder> | None (no FGD)
+    fgd_seeds: str | None = "packaged"  # the ranking check's extra extractors: packaged | <folder> | None
     out: str
     split: str | None = "all"
     max_segments: int | None = 0
@@ -281,7 +282,10 @@ def eval_motion_command(cfg: dict) -> None:
                                                 set(corpus_keys(corpus, [s.id for s in segs])), fgd_dir, fps)
         if not floor:
             log.warning("no training truth found for the noise-floor row (set noise_floor_corpus=<corpus>)")
-    results, spread, samples, results_ci, comparisons, type_shares = {}, {}, {}, {}, [], {}
+    results, spread, samples, results_ci, comparisons, type_shares, rankings = {}, {}, {}, {}, [], {}, {}
+    seed_dirs = fgd_extractor.resolve_seeds(o.fgd_seeds) if fgd_dir is not None else []
+    seed_models = [(f"{d.name} ({fgd_extractor.extractor_sha256(d)[:12]})", FGDModel.load(d)) for d in seed_dirs]
+    fgd_name = (f"{fgd_kind} ({fgd_extractor.extractor_sha256(fgd_dir)[:12]})" if fgd_dir is not None else "")
     gestures_of: dict = {}
     for g_ in corpus.gestures():
         gestures_of.setdefault(g_.segment, []).append(g_)
@@ -361,6 +365,10 @@ def eval_motion_command(cfg: dict) -> None:
                     res.setdefault(s, {})[k] = point[k]
         type_shares[condition] = {s: shares_of(c["type_f1_words"].sum(0)) for s, c in counts.items()
                                   if "type_f1_words" in c}
+        if fgd is not None and seed_models:
+            rankings[condition] = fgd_rankings(used_gt, {s: per_seed[s][seeds[0]] for s in systems} | others
+                                               | ({"noise_floor": floor} if floor else {}),
+                                               [(fgd_name, fgd)] + seed_models)
         results_ci[condition] = ci["ci95"]
         comparisons += [{"condition": condition, **c} for c in comp]
         results[condition], spread[condition] = res, sd
@@ -374,6 +382,7 @@ def eval_motion_command(cfg: dict) -> None:
         w.write_json("metrics.json", {
             "results": results, "results_sd": spread, "seeds": seeds, "fps": fps,
             "results_ci95": results_ci, "comparisons": comparisons, "type_shares": type_shares,
+            "fgd_rankings": rankings,
             "bootstrap": {"draws": o.bootstrap, "seed": o.seed, "raw_frames": B.RAW_FRAMES,
                           "note": "paired over clips (one draw serves every system and the truth); generated systems "
                                   f"with their first generation seed ({seeds[0]}); FGD_g / FGD_k on "
@@ -392,6 +401,10 @@ def eval_motion_command(cfg: dict) -> None:
                 table += (f"\n\ntype shares of the words ({condition}, {name}): shown "
                           + " ".join(f"{k} {v:.2f}" for k, v in sh["shown"].items()) + "; truth "
                           + " ".join(f"{k} {v:.2f}" for k, v in sh["truth"].items()))
+        if rankings:
+            table += "\n\n" + rankings_text(rankings)
+        elif fgd is not None:
+            table += "\n\nFGD ranking check: no other extractor seeds (fgd_seeds) in this install"
         if comparisons:
             table += "\n\n" + comparisons_table(comparisons, o.bootstrap)
         plots = write_plots(w, samples, fps)
@@ -450,6 +463,34 @@ def intervals(gt: list[np.ndarray], systems: dict[str, list[np.ndarray]], floor:
                        B.frames(getattr(f, part), idx_f, B.RAW_FRAMES, rng))
             for k, part in (("fgd_g", "poses"), ("fgd_k", "velocities"))}
     return ci, comp
+
+
+def fgd_rankings(gt: list[np.ndarray], systems: dict[str, list[np.ndarray]], models) -> dict:
+    """Each extractor's FGD of every system and the order it puts them in (lowest first); whether all agree."""
+    per = []
+    for name, model in models:
+        values = {s: float(model.fgd(gt, ms)) for s, ms in systems.items() if len(ms)}
+        per.append({"extractor": name, "fgd": values, "ranking": sorted(values, key=values.get)})
+    orders = {tuple(p["ranking"]) for p in per}
+    systems_only = {tuple(x for x in p["ranking"] if x != "noise_floor") for p in per}
+    out = {"extractors": per, "same_order": len(orders) == 1, "same_order_of_systems": len(systems_only) == 1}
+    if "ours" in systems and "random" in systems:
+        out["ours_below_random"] = sum(p["fgd"]["ours"] < p["fgd"]["random"] for p in per)
+    return out
+
+
+def rankings_text(rankings: dict) -> str:
+    lines = ["### FGD ranking under each extractor seed (lowest FGD first)", ""]
+    for condition, r in rankings.items():
+        for p in r["extractors"]:
+            lines.append(f"- {condition}, {p['extractor']}: " + " < ".join(
+                f"{s} {p['fgd'][s]:.1f}" for s in p["ranking"]))
+        tail = (f"; ours below random under {r['ours_below_random']} of {len(r['extractors'])}"
+                if "ours_below_random" in r else "")
+        lines.append(f"- {condition}: the same order under all {len(r['extractors'])} extractors: "
+                     f"{'yes' if r['same_order'] else 'no'} (the systems without the noise floor: "
+                     f"{'yes' if r.get('same_order_of_systems') else 'no'}){tail}")
+    return "\n".join(lines)
 
 
 def comparisons_table(comparisons: list[dict], draws: int) -> str:

@@ -88,7 +88,9 @@ def figures(model_dir: Path, heldout: Path, seed: int) -> dict:
 def card_md(info: dict) -> str:
     f, d = info["figures"], info["data"]
     return "\n".join([
-        "# Packaged FGD feature extractor", "",
+        "# Packaged FGD feature extractor" + (f", training seed {info['train_seed']} (the ranking check's; "
+                                              "evaluation/models/fgd_seeds)" if info.get("train_seed") != d["seed"]
+                                              else ""), "",
         "The motion autoencoder behind `tgt eval motion`'s FGD when `fgd_ae=` is not given (evaluation/fgd.py; "
         "windows of 32 frames of the 13 canonical joints, root-relative, at 25 fps; 32-dimensional latent).", "",
         "## Data",
@@ -121,6 +123,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", type=Path, default=ROOT / "evaluation" / "models" / "fgd")
     ap.add_argument("--seed", type=int, default=SEED)
+    ap.add_argument("--train-seed", type=int, default=None,
+                    help="the autoencoder's own seed (initialisation, batches); default --seed. The ranking check of "
+                         "`tgt eval motion` uses extractors that differ only in this (evaluation/models/fgd_seeds)")
     ap.add_argument("--talks", type=int, default=TALKS)
     ap.add_argument("--heldout-talks", type=int, default=HELDOUT_TALKS)
     ap.add_argument("--work", type=Path, default=None, help="keep the intermediate corpora here (default: a temp dir)")
@@ -135,7 +140,8 @@ def main() -> None:
     t0 = time.perf_counter()
     common = [f"work={tmp}", "overwrite=true"]
     tgt("synth", f"out={synth}", f"talks={args.talks}", f"seed={args.seed}", "progress=false", *common)
-    tgt("train", "fgd-ae", f"corpus={synth}/corpus", f"out={fgd}", f"seed={args.seed}", *common)
+    train_seed = args.seed if args.train_seed is None else args.train_seed
+    tgt("train", "fgd-ae", f"corpus={synth}/corpus", f"out={fgd}", f"seed={train_seed}", *common)
     seconds = time.perf_counter() - t0
     tgt("synth", f"out={heldout}", f"talks={args.heldout_talks}", f"seed={args.seed + 1}", "progress=false", *common)
     out = args.out
@@ -155,7 +161,9 @@ def main() -> None:
     from evaluation.fgd import windows
 
     info = {
-        "command": f".venv/bin/python scripts/train_default_fgd.py --seed {args.seed} --talks {args.talks}",
+        "command": f".venv/bin/python scripts/train_default_fgd.py --seed {args.seed} --talks {args.talks}"
+                   + (f" --train-seed {train_seed}" if train_seed != args.seed else ""),
+        "train_seed": train_seed,
         "git_commit": commit or stage.get("git_commit", ""), "torch": torch.__version__, "seconds": seconds,
         "config": meta["config"], "final_loss": losses[-1], "losses": losses,
         "data": {"source": "tgt synth (embedded synthetic motion, true 3D)", "talks": args.talks, "seed": args.seed,
