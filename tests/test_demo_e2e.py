@@ -113,7 +113,8 @@ def test_eval_motion_gives_intervals_and_comparisons(demo):
             for k, (lo, hi) in ci.items():
                 point = m["results"][condition][system].get(k)
                 assert lo <= hi, (condition, system, k)
-                if point is not None and k not in ("fgd", "fgd_g", "fgd_k"):  # Fréchet draws are biased upwards
+                # distances between distributions (Fréchet, Hellinger) are biased upwards on resampled clips
+                if point is not None and k not in ("fgd", "fgd_g", "fgd_k", "speed_hellinger"):
                     assert lo - 1e-9 <= point <= hi + 1e-9 or lo == hi, (condition, system, k, point, lo, hi)
     pairs = {(c["condition"], c["a"], c["b"], c["measure"]) for c in m["comparisons"]}
     assert ("text", "ours", "random", "fgd") in pairs and ("speech", "ours", "random", "fgd_k") in pairs
