@@ -13,13 +13,12 @@ demo's synthetic corpus, and the audio that ingest copied into the corpus.
 
 from __future__ import annotations
 
-import json
 import logging
 from pathlib import Path
 
 from tgt_dataset.corpus_audio import corpus_audio
+from tgt_dataset.corpus_audio import stage_of as _stage
 from tgt_dataset.errors import TgtError
-from tgt_dataset.provenance import STAGE_FILE
 from tgt_dataset.workspace import work_path
 
 log = logging.getLogger(__name__)
@@ -28,14 +27,6 @@ AUTO = "auto"
 # (workspace kind, what it is), in the order a default corpus is looked for
 CORPUS_ORDER = (("lifted", "the lifted corpus (tgt lift)"), ("corpus", "the ingested corpus (tgt ingest)"),
                 ("synth", "the synthetic corpus (tgt synth)"))
-
-
-def _stage(folder: Path) -> dict | None:
-    try:
-        rec = json.loads((folder / STAGE_FILE).read_text())
-    except (OSError, ValueError, RecursionError):
-        return None
-    return rec if isinstance(rec, dict) else None
 
 
 def _is_corpus(folder: Path) -> bool:

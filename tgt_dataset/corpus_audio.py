@@ -11,7 +11,8 @@ from .provenance import STAGE_FILE
 from .safe_ids import id_path, unsafe_reason
 
 
-def _stage(folder: Path) -> dict | None:
+def stage_of(folder: Path) -> dict | None:
+    """A folder's `_stage.json` as a dict, or None when it has none (or not a readable one)."""
     try:
         rec = json.loads((folder / STAGE_FILE).read_text())
     except (OSError, ValueError, RecursionError):
@@ -41,7 +42,7 @@ def corpus_audio(corpus) -> dict[str, Path]:
                     out.setdefault(v, p)
     base = Path(corpus.chain[-1])
     synth = base.parent
-    if (_stage(synth) or {}).get("stage") == "synth" and (synth / "audio").is_dir():
+    if (stage_of(synth) or {}).get("stage") == "synth" and (synth / "audio").is_dir():
         for v in corpus.segments_df["video"].unique():
             if str(v) not in out:
                 p = id_path(synth / "audio", str(v), ".wav", where=synth / "audio", what="video id")
