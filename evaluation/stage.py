@@ -227,6 +227,7 @@ def eval_motion_command(cfg: dict) -> None:
     if o.bootstrap < 0:
         raise TgtError(f"eval motion: bootstrap={o.bootstrap}; expected 0 (no intervals) or a number of draws")
     fgd_dir, fgd_kind = fgd_extractor.resolve(o.fgd_ae)
+    seed_dirs = fgd_extractor.resolve_seeds(o.fgd_seeds) if fgd_dir is not None else []  # refused before any work
     builtin, external = [], []
     for v in o.systems:
         name, folder = split_system(v)
@@ -283,7 +284,6 @@ def eval_motion_command(cfg: dict) -> None:
         if not floor:
             log.warning("no training truth found for the noise-floor row (set noise_floor_corpus=<corpus>)")
     results, spread, samples, results_ci, comparisons, type_shares, rankings = {}, {}, {}, {}, [], {}, {}
-    seed_dirs = fgd_extractor.resolve_seeds(o.fgd_seeds) if fgd_dir is not None else []
     seed_models = [(f"{d.name} ({fgd_extractor.extractor_sha256(d)[:12]})", FGDModel.load(d)) for d in seed_dirs]
     fgd_name = (f"{fgd_kind} ({fgd_extractor.extractor_sha256(fgd_dir)[:12]})" if fgd_dir is not None else "")
     gestures_of: dict = {}
