@@ -495,8 +495,8 @@ def rankings_text(rankings: dict) -> str:
 
 def comparisons_table(comparisons: list[dict], draws: int) -> str:
     """Markdown: each difference a - b with its 95 % interval and which side wins (lower is better)."""
-    lines = [f"### Differences with 95 % intervals ({draws} paired bootstrap draws over clips; FGD, speed, accel / jerk "
-             "errors: lower is better; type F1, concept accuracy: higher)", "",
+    lines = [f"### Differences with 95 % intervals ({draws} paired bootstrap draws over clips; FGD, speed, "
+             "accel / jerk errors: lower is better; type F1, concept accuracy: higher)", "",
              "| condition | a − b | measure | diff | 95 % interval | better |", "|---|---|---|---|---|---|"]
     for c in comparisons:
         lines.append(f"| {c['condition']} | {c['a']} − {c['b']} | {c['measure']} | {c['diff']:+.3f} | "

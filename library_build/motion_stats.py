@@ -1,6 +1,7 @@
 """How the motion of a libraries' corpus moves, kept in the libraries' manifest (`motion_stats`), so that
 `tgt generate` can say how its output compares (issue 28: real speech in, its jerk, acceleration and speed
-distribution against the truth statistics of the libraries' corpus). Pure numpy (tgt_dataset/motion/kinematics.py, the measures `tgt eval motion` uses)."""
+distribution against the truth statistics of the libraries' corpus). Pure numpy: tgt_dataset/motion/
+kinematics.py, the measures `tgt eval motion` uses."""
 
 from __future__ import annotations
 

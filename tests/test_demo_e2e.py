@@ -25,8 +25,9 @@ def test_demo_runs_every_stage(demo):
                  "generated ", "released 0.1.0", "demo finished", "| ours |", "exported ", "BEAT takes"):
         assert line in out, line
     for rel in ("synth/corpus", "corpus", "corpus3d", "annotated", "text_annotated", "models/lifter",
-                "models/classifier", "models/word_selector", "libraries/manifest.json", "eval/report.md", "releases/0.1.0",
-                "exports/beat/takes.csv", "beat_corpus/gestures.parquet", "eval/classifier_beat/report.json"):
+                "models/classifier", "models/word_selector", "libraries/manifest.json", "eval/report.md",
+                "releases/0.1.0", "exports/beat/takes.csv", "beat_corpus/gestures.parquet",
+                "eval/classifier_beat/report.json"):
         assert (work / rel).exists(), rel
 
 

@@ -126,9 +126,10 @@ def fit_classifier(examples: list[TextExample], encoder, settings: TrainSettings
 
 
 def calibrate_classifier(fitted: Fitted, val: list[TextExample], s: TrainSettings) -> None:
-    """calibration=paper | validation: the per-class logit bias (calibrate.py) of each head, fitted on the validation
-    texts with the head's own window to the target shares, stored in the config (type_bias, token_head_type_bias) and applied by every reader; the
-    validation shares and macro-F1 before and after are kept in config.calibration for metrics.json."""
+    """calibration=paper | validation: the per-class logit bias (calibrate.py) of each head, fitted on the
+    validation texts with the head's own window to the target shares, stored in the config (type_bias,
+    token_head_type_bias) and applied by every reader; the validation shares and macro-F1 before and after are
+    kept in config.calibration for metrics.json."""
     cfg = fitted.model.config
     cfg.type_bias = None  # read as no bias; a refit must not keep an old one
     if fitted.word_head is not None:

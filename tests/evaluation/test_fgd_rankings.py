@@ -24,7 +24,8 @@ def test_rankings_order_systems_by_each_extractor_and_say_whether_they_agree():
     assert r["same_order"] and r["same_order_of_systems"] and r["ours_below_random"] == 2
     assert r["extractors"][0]["ranking"][0] == "ours"
     text = rankings_text({"speech": r})
-    assert "speech, a: ours" in text and "the same order under all 2 extractors: yes (the systems without the noise floor: yes)" in text
+    assert "speech, a: ours" in text
+    assert "the same order under all 2 extractors: yes (the systems without the noise floor: yes)" in text
 
 
 def test_seed_folders_are_found_and_a_bad_one_is_refused(tmp_path):
