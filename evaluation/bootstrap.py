@@ -153,7 +153,8 @@ def appropriateness(counts: dict | None, idx: np.ndarray) -> dict:
 
 def bootstrap(stats: dict[str, ClipStats], gt: ClipStats, n_boot: int, seed: int,
               pairs: list[tuple[str, str]]) -> tuple[dict, list[dict]]:
-    """({system: {measure: [lo, hi]}}, comparisons): 95 % percentile intervals over n_boot paired draws of clips,
+    """({"point": {system: {measure: value}}, "ci95": {system: {measure: [lo, hi]}}}, comparisons): the values on
+    all clips (point_values), 95 % percentile intervals over n_boot paired draws of clips (none when 0),
     and for each (a, b) in pairs and each measure, diff = a - b on all clips with its interval; `better` names the
     system whose side of 0 the whole interval lies on (LOWER_IS_BETTER, HIGHER_IS_BETTER), else "neither"."""
     from threadpoolctl import threadpool_limits
@@ -164,13 +165,20 @@ def bootstrap(stats: dict[str, ClipStats], gt: ClipStats, n_boot: int, seed: int
         return _bootstrap(stats, gt, n_boot, seed, pairs)
 
 
+def point_values(stats: dict[str, ClipStats], gt: ClipStats, seed: int) -> dict[str, dict]:
+    """Every system's measures on all the clips (the values the intervals are about)."""
+    every = np.arange(len(gt.accel))
+    truth = gaussians(gt, every, np.random.default_rng(seed))
+    return {s: measures(st, gt, every, np.random.default_rng(seed + 1), gt_gaussians=truth)
+            for s, st in stats.items()}
+
+
 def _bootstrap(stats, gt, n_boot, seed, pairs):
     n = len(gt.accel)
     rng = np.random.default_rng(seed)
-    every = np.arange(n)
-    truth = gaussians(gt, every, np.random.default_rng(seed))
-    full = {s: measures(st, gt, every, np.random.default_rng(seed + 1), gt_gaussians=truth)
-            for s, st in stats.items()}
+    full = point_values(stats, gt, seed)
+    if not n_boot:  # the point values alone: no interval, nothing decided
+        return {"point": full, "ci95": {}}, []
     draws: dict[str, list[dict]] = {s: [] for s in stats}
     for _ in range(n_boot):
         idx = rng.integers(0, n, n)

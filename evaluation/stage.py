@@ -431,11 +431,10 @@ def intervals(gt: list[np.ndarray], systems: dict[str, list[np.ndarray]], floor:
               counts: dict[str, dict] | None = None) -> tuple[dict, list[dict]]:
     """The paired bootstrap of evaluation/bootstrap.py over the evaluated clips ({"point", "ci95"}, comparisons);
     the noise floor (other clips, not paired) gets its FGD_g / FGD_k point values only."""
-    from .bootstrap import clip_stats, finite_columns, frechet, measures
     from .fgd import missing_features
 
     everything = list(gt) + [m for ms in systems.values() for m in ms] + list(floor)
-    keep = finite_columns(everything)
+    keep = B.finite_columns(everything)
     missing = sorted(set().union(*(missing_features(m) for m in everything))) if fgd is not None else []
 
     def stats(motions, name=None):
@@ -444,22 +443,17 @@ def intervals(gt: list[np.ndarray], systems: dict[str, list[np.ndarray]], floor:
             feats = [fgd.features([m], missing) if len(m) >= fgd.cfg.window else None for m in motions]
             dim = next((f.shape[1] for f in feats if f is not None), 0)
             feats = [f if f is not None else np.zeros((0, dim), np.float32) for f in feats]
-        return clip_stats(motions, fps, feats, keep, (counts or {}).get(name))
+        return B.clip_stats(motions, fps, feats, keep, (counts or {}).get(name))
 
     truth = stats(gt)
     all_stats = {"ground_truth": truth, **{s: stats(ms, s) for s, ms in systems.items() if len(ms) == len(gt)}}
-    if n_boot:
-        ci, comp = B.bootstrap(all_stats, truth, n_boot, seed, pairs)
-    else:
-        ci = {"point": {s: measures(st, truth, np.arange(len(gt)), np.random.default_rng(seed))
-                        for s, st in all_stats.items()}, "ci95": {}}
-        comp = []
+    ci, comp = B.bootstrap(all_stats, truth, n_boot, seed, pairs)
     if floor:
-        f = clip_stats(floor, fps, None, keep)
+        f = B.clip_stats(floor, fps, None, keep)
         rng = np.random.default_rng(seed)
         idx_t, idx_f = np.arange(len(gt)), np.arange(len(floor))
         ci["point"]["noise_floor"] = {
-            k: frechet(B.frames(getattr(truth, part), idx_t, B.RAW_FRAMES, rng),
+            k: B.frechet(B.frames(getattr(truth, part), idx_t, B.RAW_FRAMES, rng),
                        B.frames(getattr(f, part), idx_f, B.RAW_FRAMES, rng))
             for k, part in (("fgd_g", "poses"), ("fgd_k", "velocities"))}
     return ci, comp

@@ -7,8 +7,9 @@ from __future__ import annotations
 import json
 from dataclasses import replace
 
+from tests.release.chains import lift_and_aggregate
 from tgt_dataset.artifacts import artifact_writer
-from tgt_dataset.corpus import gestures_frame, read_corpus, write_corpus, write_overlay
+from tgt_dataset.corpus import write_corpus
 from tgt_dataset.release.build import build_release
 from tgt_dataset.testing import tiny_corpus_data
 
@@ -41,17 +42,9 @@ def _card(corpus, root):
 def test_card_of_a_crowd_labelled_lifted_corpus_names_the_lifter_and_the_method(tmp_path):
     base = _ingested(tmp_path / "corpus", "openpose", "ground_truth")
     lifter = _lifter_folder(tmp_path / "lifter", "temporal")
-    parent = read_corpus(base)
-    with artifact_writer(tmp_path / "corpus3d", "lift", inputs={"corpus": base, "lifter": lifter},
-                         config={"smooth_3d": "whittaker"}) as w:
-        write_overlay(w, parent)
-    lifted = read_corpus(tmp_path / "corpus3d")
-    with artifact_writer(tmp_path / "annotated", "annotate_aggregate", inputs={"corpus": lifted.path},
-                         config={"method": "majority"}) as w:
-        write_overlay(w, lifted)
-        w.write_table("gestures", gestures_frame([replace(g, source="crowd:majority") for g in lifted.gestures()]))
-        w.counts.update(workers_used=7, clips=3)
-    card = _card(tmp_path / "annotated", tmp_path / "rel")
+    annotated = lift_and_aggregate(tmp_path, base, lifter, method="majority", lift_config={"smooth_3d": "whittaker"},
+                                   counts={"workers_used": 7, "clips": 3})
+    card = _card(annotated, tmp_path / "rel")
     made = card.split("## How it was made")[1].split("## Licence")[0]
     assert "Martinez" not in made and "Dawid-Skene" not in made
     assert "temporal convolutional lifter" in made and "41.5 mm" in made and "whittaker" in made

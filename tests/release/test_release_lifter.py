@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import logging
 import shutil
-from dataclasses import replace
 
+from tests.release.chains import lift_and_aggregate
 from tgt_dataset.artifacts import artifact_writer
 from tgt_dataset.cli import run
-from tgt_dataset.corpus import gestures_frame, read_corpus, write_corpus, write_overlay
+from tgt_dataset.corpus import write_corpus
 from tgt_dataset.lifting.packaged import packaged_lifter_dir
 from tgt_dataset.testing import tiny_corpus_data
 
@@ -20,15 +20,7 @@ def _lifted_and_annotated(root, lifter):
     data = tiny_corpus_data(videos=2)
     with artifact_writer(root / "corpus", "ingest", config={"source": "openpose"}) as w:
         write_corpus(w, data)
-    base = read_corpus(root / "corpus")
-    with artifact_writer(root / "corpus3d", "lift", inputs={"corpus": base.path, "lifter": lifter}) as w:
-        write_overlay(w, base)
-    lifted = read_corpus(root / "corpus3d")
-    with artifact_writer(root / "annotated", "annotate_aggregate", inputs={"corpus": lifted.path},
-                         config={"method": "dawid_skene"}) as w:
-        write_overlay(w, lifted)
-        w.write_table("gestures", gestures_frame([replace(g, source="crowd:dawid_skene") for g in lifted.gestures()]))
-    return root / "annotated"
+    return lift_and_aggregate(root, root / "corpus", lifter, method="dawid_skene")
 
 
 def test_a_corpus_lifted_by_the_packaged_lifter_releases_it(tmp_path):
