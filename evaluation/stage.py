@@ -228,6 +228,8 @@ def eval_motion_command(cfg: dict) -> None:
         raise TgtError(f"eval motion: bootstrap={o.bootstrap}; expected 0 (no intervals) or a number of draws")
     fgd_dir, fgd_kind = fgd_extractor.resolve(o.fgd_ae)
     seed_dirs = fgd_extractor.resolve_seeds(o.fgd_seeds) if fgd_dir is not None else []  # refused before any work
+    if fgd_dir is None and o.fgd_seeds not in (None, "", "null", "none"):
+        log.info("eval motion: fgd_ae=null computes no FGD, so fgd_seeds=%s ranks nothing", o.fgd_seeds)
     builtin, external = [], []
     for v in o.systems:
         name, folder = split_system(v)

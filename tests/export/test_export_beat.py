@@ -81,6 +81,26 @@ def test_labels_and_words_are_beats_formats(tmp_path):
     assert [g.type for g in back] == ["Beat", "Imagistic", "No-Gesture"] and back[1].words == ("ball",)
 
 
+def test_words_past_the_motion_are_said_not_dropped_in_silence(tmp_path, caplog):
+    import logging
+
+    from tgt_dataset.artifacts import artifact_writer
+    from tgt_dataset.corpus import write_corpus
+    from tgt_dataset.testing import tiny_corpus_data
+
+    data = tiny_corpus_data(videos=1)
+    seg = data.segments[0]
+    late = WordTiming("afterwards", seg.end + 5.0, seg.end + 5.4)  # past the segment's motion
+    from dataclasses import replace
+
+    data = replace(data, segments=[replace(seg, words=tuple(seg.words) + (late,))] + list(data.segments[1:]))
+    with artifact_writer(tmp_path / "c", "test") as w:
+        write_corpus(w, data)
+    with caplog.at_level(logging.WARNING):
+        run(["export", "beat", f"corpus={tmp_path / 'c'}", f"out={tmp_path / 'o'}", f"work={tmp_path}", "audio=false"])
+    assert "cut to their motion" in caplog.text and f"{seg.id}: 1 word(s)" in caplog.text
+
+
 def test_a_corpus_without_motion_is_refused(tmp_path):
     from tgt_dataset.errors import TgtError
     from tgt_dataset.testing import tiny_corpus

@@ -55,7 +55,7 @@ def export_beat_command(cfg: dict) -> None:
     gestures: dict[str, list] = {}
     for g in corpus.gestures():
         gestures.setdefault(g.segment, []).append(g)
-    rows = []
+    rows, past = [], []
     with artifact_writer(o.out, "export_beat", inputs={"corpus": corpus.path}, config=cfg,
                          overwrite=o.overwrite) as w:
         for s in segs:
@@ -63,6 +63,12 @@ def export_beat_command(cfg: dict) -> None:
             seq = corpus.pose(s.id, o.stream)
             pos = np.asarray(seq.positions, np.float64)
             duration = len(pos) / float(seq.fps)
+            # a take is as long as its motion: words and gestures past it cannot go into it (said, not dropped
+            # in silence)
+            n_words = sum(1 for x in s.words if x.start - s.start >= duration)
+            n_gest = sum(1 for g in gestures.get(s.id, []) if g.start - s.start >= duration)
+            if n_words or n_gest:
+                past.append(f"{s.id}: {n_words} word(s), {n_gest} gesture(s) after its {duration:.2f} s of motion")
             write_bvh(w.file(f"{take}.bvh"), pos, float(seq.fps))
             w.file(f"{take}.TextGrid").write_text(textgrid_text(s.words, s.start, duration), encoding="utf-8")
             w.file(f"{take}.txt").write_bytes(sem_text(gestures.get(s.id, []), s.start, duration).encode("utf-8"))
@@ -79,5 +85,9 @@ def export_beat_command(cfg: dict) -> None:
         writer.writeheader()
         writer.writerows(rows)
         w.file("takes.csv").write_text(buf.getvalue())
-        w.counts.update(takes=len(rows), with_audio=sum(1 for s in segs if s.video in audio))
+        w.counts.update(takes=len(rows), with_audio=sum(1 for s in segs if s.video in audio),
+                        segments_cut_to_motion=len(past))
+    if past:
+        log.warning("export beat: %d take(s) cut to their motion, what lay past it left out: %s%s", len(past),
+                    "; ".join(past[:3]), f"; and {len(past) - 3} more" if len(past) > 3 else "")
     print(f"exported {len(rows)} BEAT takes ({sum(1 for s in segs if s.video in audio)} with speech) -> {o.out}")
