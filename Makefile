@@ -22,7 +22,7 @@ $(BIN)/python:
 	$(PY) -m venv $(VENV)
 
 venv: $(BIN)/python
-	@$(BIN)/python -c "import tgt_dataset, torch, transformers, rerun, ray, orjson" 2>/dev/null || { \
+	@$(BIN)/python -c "import tgt_dataset, torch, transformers, rerun, ray, orjson, statsmodels" 2>/dev/null || { \
 	  $(BIN)/pip install -q --upgrade pip && \
 	  $(BIN)/pip install -q -r requirements.txt && \
 	  $(BIN)/pip install -q --no-deps -e . ; }

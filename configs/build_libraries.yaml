@@ -3,6 +3,7 @@ defaults:
   - _self_
 corpus: ${ws:annotated}     # annotated 3D corpus artifact (a `tgt synth` output folder works too: its corpus/)
 out: ${ws:libraries}        # written atomically: manifest.json, report.md, imagistic/, beat/, no_gesture/
+preset: default             # default | paper (docs/reproducing.md): paper fills imagistic.k with 34 when null
 split: auto                 # segments used: auto (train when the corpus has splits, else all) | train | val | test | all
 library: all                # all | imagistic | beat | no_gesture (or a comma list): which libraries to build
 stream: 3d                  # pose stream the gestures are cut from (canonical skeleton, root_rel_m, 3D)
@@ -22,7 +23,7 @@ beat:
   min_keyframes: 1          # beats with fewer interior energy peaks are rejected
   max_keyframes: 16         # ... and with more
 imagistic:
-  k: null                   # number of clusters; null = the k of highest silhouette in [k_min, k_max]
+  k: null                   # number of clusters; null = the preset's: the k of highest silhouette in [k_min, k_max] / 34
   k_min: 10                 # range searched (the paper's library had 34 clusters)
   k_max: 60
   representation: wrists    # wrists (positions in the body frame / arm length) | bones (arm bone directions)

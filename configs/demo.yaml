@@ -1,7 +1,8 @@
 defaults:
   - common
   - _self_
-preset: default              # default | tiny (tests: tiny models, few epochs)
+preset: default              # default | paper (every stage as the paper ran it: docs/reproducing.md) | tiny (= size=tiny)
+size: default                # default | tiny (tests: tiny models, few epochs); preset=paper size=tiny: both
 talks: 8                     # synthetic talks (videos)
 clips_per_talk: 6
 eval_segments: 12            # held-out clips evaluated by `tgt eval motion`

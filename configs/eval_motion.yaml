@@ -6,6 +6,8 @@ audio_dir: ${ws:heldout}/audio           # the clips' own speech: <video>.wav, c
 split: all                               # test | val | train | all (every segment of `corpus`)
 max_segments: 0                          # 0: every segment of the split (20 clips gave ratios 10-20 % off the 48-clip ones)
 systems: [ground_truth, noise_floor, ours, ours_paper, random, robot]
+                                         # yoon2019, gesticulator: the paper's baselines (baselines.* below;
+                                         #   `tgt train baseline name=yoon2019|gesticulator` makes them)
                                          # noise_floor: training truth scored against the held-out truth
                                          # ours: the default preset; ours_paper: preset=paper (the authors')
                                          # <name>:<folder>: another system, a folder of <segment or take>.bvh,
@@ -45,5 +47,8 @@ npy:                                     # what other systems' .npy joint arrays
   joints: null                           # ... or the joint names in order (a list, or a file of them)
   unit: m                                # m | cm | mm | inch | cmu
 bvh_unit: auto                           # other systems' BVH: auto (from the rest pose, as ingest) | m | cm | mm | inch
+baselines:                               # model folders of `tgt train baseline` for the systems yoon2019 and gesticulator
+  yoon2019: null                         #   null: the workspace's, ${work}/models/baselines/yoon2019
+  gesticulator: null                     #   null: ${work}/models/baselines/gesticulator
 fps: 25
 out: ${ws:eval}

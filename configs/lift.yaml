@@ -24,7 +24,9 @@ exact_confidence: 1.0          # 2D joints at or above this confidence are exact
 smooth_window: 5               # Savitzky-Golay window (order 2) of smooth_3d=savgol; 0 or 1 = off
 smooth_2d: none                # filter of the 2D before lifting: none | whittaker | one_euro | savgol
 smooth_2d_lambda: 10.0         # Whittaker smoothness of the 2D (larger = smoother; docs/lifting.md)
-smooth_3d: whittaker           # filter of the lifted 3D: none | whittaker | one_euro | savgol (measured:
+preset: default                # default | paper (docs/reproducing.md): fills smooth_3d when null (whittaker / none);
+                               #   paper also refuses a lifter that is not a frame-wise one (Martinez et al.)
+smooth_3d: null                # null: the preset's; filter of the lifted 3D: none | whittaker | one_euro | savgol (measured:
                                # docs/decisions/temporal-lifter.md)
 smooth_3d_lambda: 7.0          # Whittaker smoothness of the 3D (frames at the lifter's rate, 25 fps; scaled at others)
 smooth_3d_confidence_ref: 0.3  # smooth_3d_lambda holds at this median (1 - confidence) of a clip's 2D; surer

@@ -11,5 +11,6 @@ inattentive: 0.1                         # fraction answering at random, fast, m
 low_approval: 0.05                       # fraction whose approval rate fails the worker filter
 mismatch_penalty: 30.0                   # the mismatched-speech stimulus is this much worse than its reference
 tie_band: 5.0                            # pairwise: "no preference" when the two perceived ratings are this close
+strong_band: 20.0                        # pairwise five-level: "clearly better" when they differ at least this much
 velocity_slope: 0.0                      # rating points per rad/s of a stimulus's arm angular velocity above the mean
 out: ${study}/results.csv                # an MTurk batch results CSV (+ <out>.truth.json: who was inattentive)

@@ -10,11 +10,13 @@ lr: null                         # null: 1e-3 (frozen head) or 3e-5 (finetune)
 batch_size: null                 # texts per step; null: 32 (frozen) or 16 (finetune)
 weight_decay: 0.01               # AdamW weight decay
 patience: 4                      # stop after this many epochs without a better validation score (0: run all epochs)
-class_weights: balanced          # balanced: inverse class frequency in the loss (macro-F1 is the target); none
+class_weights: null              # null: the preset's (balanced / none); balanced: inverse class frequency in the loss (macro-F1 is the target); none
 max_tokens: 256                  # longest sub-token sequence per forward pass; longer texts are cut into chunks
 head_layers: [0, -1]             # frozen: encoder layers the word head reads (0: the embedding layer, -1: the last)
-calibration: paper               # a per-class logit bias fitted on validation so predicted type shares match: paper (TED Gesture-Type's 48/30/22) | validation (its labels') | none
-window: auto                     # smoothing of the predictions over a sliding window of words: auto = the best of 5, 3, 1 on validation (5 is the paper's); or a number (1 = off)
+preset: default                  # default | paper (docs/reproducing.md): fills the keys left null: class_weights balanced /
+                                 #   none, calibration paper / none, window auto / 5
+calibration: null                # null: the preset's; a per-class logit bias fitted on validation so predicted type shares match: paper (TED Gesture-Type's 48/30/22) | validation (its labels') | none
+window: null                     # null: the preset's; smoothing of the predictions over a sliding window of words: auto = the best of 5, 3, 1 on validation (5 is the paper's); or a number (1 = off)
 augmentation:
   factor: 6                      # the training set is extended this many times (originals included; 1 = off)
   max_shift: 4                   # context shift: each end of a text's word window moves by up to this many words

@@ -8,7 +8,9 @@ out: ${ws:lifter}            # the lifter folder: model.pt, lifter.json, loss.pn
 stream: 3d            # pose stream holding the 3D motion (any skeleton mappable to canonical)
 split_by: speaker     # speaker | video | segment: validation holds out whole speakers (or videos / segments)
 val_fraction: 0.2     # share of the speakers (videos, segments) held out for validation and early stopping
-model: temporal       # frame: Martinez et al. 2017, one frame at a time | temporal: dilated temporal convolutions
+preset: default       # default | paper: fills the keys below left null (docs/reproducing.md): model temporal / frame,
+                      #   residual true / false, xy_from_2d true / false
+model: null           # null: the preset's (temporal / frame) | frame: Martinez et al. 2017, one frame at a time | temporal: dilated temporal convolutions
                       # over the 2D sequence (VideoPose3D-style; docs/lifting.md, docs/decisions/temporal-lifter.md)
 temporal:             # the temporal model (model=temporal)
   receptive_field: 27   # frames each output sees: 27 | 81 | 243 (3^(blocks+1))
@@ -37,8 +39,8 @@ blocks: 2             # residual blocks of 2 x [Linear + BatchNorm + ReLU + Drop
 dropout: 0.5
 max_norm: 1.0         # max L2 norm of each weight row, enforced after every step (0 = off)
 linear_skip: false    # extra linear 2D -> 3D path beside the network (not in the paper; see docs/lifting.md)
-residual: true        # predict the correction to "x, y from the 2D, depth from the mean pose" (not in the paper)
-xy_from_2d: true      # at use, x, y of joints seen in 2D come from the 2D, only depth from the network (not in the paper)
+residual: null        # null: the preset's (true / false); true: predict the correction to "x, y from the 2D, depth from the mean pose" (not in the paper)
+xy_from_2d: null      # null: the preset's (true / false); true: at use, x, y of joints seen in 2D come from the 2D, only depth from the network (not in the paper)
 # optimisation
 lr: 1.0e-3            # Adam learning rate
 lr_decay: 0.96        # multiplied in every decay_steps steps

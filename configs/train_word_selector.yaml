@@ -14,7 +14,8 @@ class_weights: none                # none: plain BCE as in the paper; balanced: 
 max_tokens: 256                    # longest sub-token sequence per forward pass; longer texts are cut into chunks
 head_layers: [0, -1]               # frozen: encoder layers the word head reads (0: the embedding layer, -1: the last)
 texts: with_remark                 # with_remark: texts with an Imagistic gesture's representative words (the authors'); all
-aligner: 1                         # aligner-form copies of each training text (lower-case, unpunctuated, fillers; 0: none)
+preset: default                    # default | paper (docs/reproducing.md): fills aligner when null (1 / 0)
+aligner: null                      # null: the preset's; aligner-form copies of each training text (lower-case, unpunctuated, fillers; 0: none)
 threshold: auto                    # auto: the score threshold with the best validation F1; or a number in (0, 1)
 sources: []                        # keep gestures whose source starts with one of these; [] = all
 split:

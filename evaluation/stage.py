@@ -24,6 +24,7 @@ from .appropriateness import clip_counts, entry_concepts, shares_of
 from . import metrics as M
 from .external import NpyLayout, SystemFolder, split_system
 from .fgd import FGDConfig, FGDModel, train_autoencoder
+from training.motion_baselines import BaselineFolders
 
 log = logging.getLogger(__name__)
 
@@ -145,7 +146,8 @@ def system_metrics(motions: list[np.ndarray], gt: list[np.ndarray], fps: float, 
 
 MAIN_MEASURES = ("acceleration", "jerk", "speed_hellinger", "fgd")
 GENERATED = ("ours", "ours_paper", "random", "robot")
-SYSTEMS = ("ground_truth", "noise_floor") + GENERATED
+BASELINES = ("yoon2019", "gesticulator")  # the paper's comparison systems (training/motion_baselines.py)
+SYSTEMS = ("ground_truth", "noise_floor") + GENERATED + BASELINES
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -166,6 +168,7 @@ class EvalMotionOptions(MotionOptions):
     conditions: tuple[str, ...] = ("text", "speech")
     npy: NpyLayout = NpyLayout()  # what other systems' .npy files hold (evaluation/external.py)
     bvh_unit: str = "auto"  # other systems' BVH unit (auto | m | cm | mm | inch | cmu), as ingest's
+    baselines: BaselineFolders = BaselineFolders()  # yoon2019 / gesticulator: `tgt train baseline` folders
 
 
 def eval_segments(corpus, split: str, max_segments: int) -> list:
@@ -249,10 +252,15 @@ def eval_motion_command(cfg: dict) -> None:
     if not systems:  # no generator: its inputs are not read
         inputs = {"corpus": o.corpus}
     inputs["fgd_ae"] = fgd_dir
+    baselines = [s for s in builtin if s in BASELINES]
+    from training.motion_baselines import folder_of, load_systems, motion_at
+
+    inputs.update({f"baseline:{b}": folder_of(o.baselines, b, o.work) for b in baselines})
     inputs.update({f"system:{n}": f for n, f in external})
     check_can_write(o.out, o.overwrite, {**inputs, "audio_dir": o.audio_dir, "robot_library": o.robot_library,
                                          "noise_floor_corpus": o.noise_floor_corpus})  # before the generation
     folders = [SystemFolder(n, f, o.npy, o.bvh_unit) for n, f in external]  # a missing or empty folder: refused now
+    models = load_systems(baselines, o.baselines, o.work)  # a missing or bad model folder: one line, now
     fps = o.fps
     corpus = read_corpus(o.corpus)
     split = o.split or "test"
@@ -262,7 +270,8 @@ def eval_motion_command(cfg: dict) -> None:
         "libraries": ("libraries", o.libraries if systems else None),
         "classifier": ("classifier", o.classifier if set(systems) & {"ours", "ours_paper"} else None),
         "word_selector": ("word_selector", o.word_selector if set(systems) & {"ours", "ours_paper"} else None),
-        "fgd_autoencoder": ("fgd_ae", fgd_dir)})
+        "fgd_autoencoder": ("fgd_ae", fgd_dir),
+        **{f"{b}_model": ("baseline", folder_of(o.baselines, b, o.work)) for b in baselines}})
     if "robot" in systems and not o.robot_library and default_robot_library() is None:
         log.warning("no robot gesture library (../shared/realdata/robot_library absent, robot_library unset): "
                     "the robot baseline is left out")
@@ -295,21 +304,21 @@ def eval_motion_command(cfg: dict) -> None:
     from tqdm import tqdm
 
     for condition in o.conditions:
-        if condition == "text" and not systems:
+        if condition == "text" and not systems and not models:
             if folders:
                 log.info("condition text skipped: no generated system (other systems are scored on the clips' "
                          "own speech)")
             continue
         per_seed = {s: {seed: [] for seed in seeds} for s in systems}
         plans = {s: [] for s in systems}  # (plan, words) of the first seed, for the appropriateness measures
-        others = {f.name: [] for f in folders} if condition == "speech" else {}
+        others = ({f.name: [] for f in folders} if condition == "speech" else {}) | {b: [] for b in models}
         onsets, gt_onsets, used_gt, used_segs = [], [], [], []
         for seg, g in tqdm(list(zip(segs, gt)), desc=f"eval {condition}", unit="clip"):
             kf = np.zeros(0)
             speech = None
             if condition == "speech":
                 sp = segment_speech(o.audio_dir, seg)
-                if sp is None and systems:
+                if sp is None and (systems or models):
                     continue
                 if sp is not None:
                     audio, sr, words = sp
@@ -317,8 +326,12 @@ def eval_motion_command(cfg: dict) -> None:
                         speech = gen.speak(audio=audio, sample_rate=sr, words=words)
                     else:
                         kf, _ = audio_keyframes(audio, sr, fps=fps)
-            else:
+            elif gen is not None:
                 speech = gen.speak(text=seg.text)
+            else:  # only baselines: the held-out text through the TTS
+                from tgt_dataset.speech.tts import get_tts
+
+                speech = get_tts("espeak").synthesize(seg.text)
             if speech is not None:
                 kf, _ = audio_keyframes(speech.audio, speech.sample_rate, fps=fps)
             onsets.append(kf / fps)
@@ -334,6 +347,10 @@ def eval_motion_command(cfg: dict) -> None:
                         plans[s].append((mo.plan, len(mo.speech.words)))
             for f in folders if condition == "speech" else ():
                 others[f.name].append(f.motion(seg.id, fps, len(g), video=seg.video, start=float(seg.start)))
+            for b, model in models.items():  # on the speech the generator got (without one: the clip's own)
+                said = (speech.audio, speech.sample_rate, speech.words, speech.duration) if speech is not None \
+                    else (audio, sr, words, len(audio) / sr)
+                others[b].append(motion_at(model, fps, *said))
             if condition == "speech":
                 gt_onsets.append(kf / fps)
         if not used_gt:
@@ -394,6 +411,7 @@ def eval_motion_command(cfg: dict) -> None:
             "fgd_autoencoder": fgd_prov,
             "split": split, "segments": [s.id for s in segs], "noise_floor_from": floor_from,
             "other_systems": {f.name: f.record() for f in folders},
+            "baselines": {b: folder_of(o.baselines, b, o.work) for b in models},
             "held_out": {"checked": held_out, "evaluated_segments": len(segs),
                          "note": "no evaluated segment is in any model's or library's provenance"},
             "presets": {"ours": asdict(base), "ours_paper": asdict(configs["ours_paper"])}})

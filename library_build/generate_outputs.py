@@ -25,8 +25,12 @@ from .generate import Motion
 
 def motion_score(motion: Motion, name: str = "generated"):
     """Labanotation score of the generated motion: the "total" keyframes of both wrists."""
-    p = motion.positions
-    times_ms = np.arange(len(p)) * 1000.0 / motion.fps
+    return positions_score(motion.positions, motion.fps, name)
+
+
+def positions_score(p: np.ndarray, fps: float, name: str = "generated"):
+    """The robot's score of any (T, 13, 3) canonical motion (a study's robot figure plays every system's so)."""
+    times_ms = np.arange(len(p)) * 1000.0 / fps
     kf = total_keyframes(p[:, CANONICAL.index("l_wrist")], p[:, CANONICAL.index("r_wrist")], times_ms,
                          include_first=True)
     codes = labanotation_from_positions(p, "canonical")

@@ -181,7 +181,8 @@ def generate_command(cfg: dict) -> None:
 
     stats = _library_motion_stats(o.libraries)
     against = compare(motion.positions, motion.fps, stats) if stats else None
-    with artifact_writer(o.out, "generate", inputs=inputs, config=cfg, overwrite=o.overwrite) as w:
+    with artifact_writer(o.out, "generate", inputs=inputs, config=resolved_config(cfg, gen.cfg),
+                         overwrite=o.overwrite) as w:
         files = write_outputs(w, motion, video=o.video, recording=o.recording)
         if against:
             w.write_json("motion_stats.json", against)
@@ -215,6 +216,12 @@ def config_from(o: GeneratorOptions) -> GeneratorConfig:
     command has and is given (null keeps the preset's value)."""
     over = {k: getattr(o, k) for k in PRESET_KEYS if getattr(o, k, None) not in (None, "", "null", "auto")}
     return GeneratorConfig.preset_config(o.preset or "default", fps=o.fps, **over)
+
+
+def resolved_config(cfg: dict, config: GeneratorConfig) -> dict:
+    """`cfg` with its preset keys left null replaced by the generator's values (what `_stage.json` records)."""
+    return {**cfg, **{k: getattr(config, k) for k in PRESET_KEYS
+                      if k in cfg and cfg[k] in (None, "", "null", "auto") and hasattr(config, k)}}
 
 
 def _device(spec: str) -> str:

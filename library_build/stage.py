@@ -172,6 +172,7 @@ class BuildLibrariesOptions(Common):
 
     corpus: str
     out: str
+    preset: str = "default"  # tgt_dataset/presets.py: paper fills imagistic.k (34) when None
     split: str = "auto"
     library: str = "all"
     stream: str = "3d"
@@ -199,6 +200,9 @@ def limits_at(limits: LimitsOptions, fps: float) -> dict[str, Limits]:
 
 
 def build_libraries_command(cfg: dict) -> None:
+    from tgt_dataset.presets import resolve
+
+    cfg = resolve("build-libraries", cfg)  # the preset's imagistic.k where null (recorded)
     o = build_params(BuildLibrariesOptions, cfg, "build-libraries")
     libraries = NAMES if o.library == "all" else tuple(w.strip() for w in o.library.split(","))
     stats = build_libraries(

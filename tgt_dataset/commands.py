@@ -46,6 +46,8 @@ COMMANDS: dict[str, tuple[str, str, str, str | None]] = {
     "build-libraries": ("library_build.stage:build_libraries_command", "build_libraries", "build the imagistic, beat and no-gesture libraries", None),
     "qa library": ("library_build.qa:qa_library_command", "qa_library", "rerun recording to browse a library", None),
     "generate": ("library_build.generate_stage:generate_command", "generate", "text (or speech) to co-speech gestures", None),
+    "train baseline": ("evaluation.baseline_stage:train_baseline_command", "train_baseline",
+                       "train a comparison system of the paper: name=yoon2019 (text) or gesticulator (speech + text)", None),
     "train fgd-ae": ("evaluation.stage:train_fgd_ae_command", "train_fgd_ae", "train the motion autoencoder for FGD", None),
     "eval motion": ("evaluation.stage:eval_motion_command", "eval_motion", "GENEA-style numerical evaluation of gestures", None),
     "study export": ("evaluation.study.stage:export_command", "study_export",

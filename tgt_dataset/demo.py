@@ -3,8 +3,9 @@ a user would type (same configs, same workspace defaults), so every later comman
 
 synth -> ingest -> train lifter -> lift -> annotate import -> annotate aggregate -> (text corpus: synth ->
 annotate import -> annotate aggregate) -> train classifier -> train word-selector -> build-libraries -> generate
--> train fgd-ae -> eval motion -> (the held-out talks as BEAT takes: export beat -> ingest source=beat -> eval
-classifier) -> release"""
+-> train fgd-ae -> train baseline (yoon2019, gesticulator) -> eval motion -> study export -> study simulate ->
+study import -> study analyze (simulated raters) -> (the held-out talks as BEAT takes: export beat -> ingest
+source=beat -> eval classifier) -> release"""
 
 from __future__ import annotations
 
@@ -24,7 +25,8 @@ log = logging.getLogger(__name__)
 class DemoOptions(Common):
     """configs/demo.yaml."""
 
-    preset: str = "default"
+    preset: str = "default"  # default | paper (every stage's preset=paper) | tiny (the same as size=tiny)
+    size: str = "default"  # default | tiny (tests: tiny models, few epochs)
     talks: int = 8
     clips_per_talk: int = 6
     eval_segments: int = 12
@@ -38,14 +40,26 @@ class DemoOptions(Common):
                                   "So let me show you how small the box was and how it exploded")
 
 
+DEMO_PRESETS = ("default", "paper", "tiny")
+EVAL_SYSTEMS = ("ground_truth", "noise_floor", "ours", "ours_paper", "random", "robot", "yoon2019", "gesticulator")
+STUDY_SYSTEMS = ("ground_truth", "ours", "random", "yoon2019", "gesticulator")
+# the simulated raters' true mean ratings (0-100): a stated truth in the paper's order, to exercise the analysis
+STUDY_TRUTH = "truth={ground_truth: 70, ours: 58, gesticulator: 50, yoon2019: 47, random: 44}"
+
+
 def demo_steps(o: DemoOptions) -> list[tuple[str, list[str]]]:
-    """(command, overrides) for every step; `preset` tiny shrinks the training steps for tests."""
+    """(command, overrides) for every step; size=tiny (or preset=tiny) shrinks the training steps for tests;
+    preset=paper passes preset=paper to every stage that has one (docs/reproducing.md)."""
     from .cli import as_typed  # demo sentences are free text, as a person would type them
     if o.text_talks < 0:  # refused before any step runs, not after minutes of them
         raise TgtError(f"demo: text_talks must be 0 (the text models learn from the demo's own talks) or a number "
                        f"of talks, got {o.text_talks}")
+    if o.preset not in DEMO_PRESETS or o.size not in ("default", "tiny"):
+        raise TgtError(f"demo: preset must be one of {', '.join(DEMO_PRESETS)} and size default or tiny, got "
+                       f"preset={o.preset} size={o.size}")
     work = str(Path(o.work).resolve())
-    tiny = o.preset == "tiny"
+    tiny = o.preset == "tiny" or o.size == "tiny"
+    paper = ["preset=paper"] if o.preset == "paper" else []  # each stage the paper fixes runs its preset=paper
     common = [f"work={work}", f"seed={o.seed}", f"workers={o.workers}", f"device={o.device}"]
     if o.overwrite:
         common.append("overwrite=true")
@@ -54,8 +68,11 @@ def demo_steps(o: DemoOptions) -> list[tuple[str, list[str]]]:
     # when the cores are shared): the demo must finish in minutes on 2 cores
     lifter = (["max_epochs=2", "steps_per_epoch=50", "hidden=128", "val_poses=500", "stat_poses=2000",
                "temporal.channels=32"] if tiny
-              else [f"max_epochs={o.lifter_epochs}", "steps_per_epoch=150", "batch_size=32"]) + ["threads=1"]
+              else [f"max_epochs={o.lifter_epochs}", "steps_per_epoch=150"] + ([] if paper else ["batch_size=32"])
+              ) + ["threads=1"] + paper  # the paper's lifter: Martinez et al.'s batch of 64
     text = ["encoder=tiny", "epochs=2"] if tiny else []
+    # the paper's study needs 30 held-out clips with speech (6 per talk: 6 talks leave a choice near 10 s)
+    heldout_talks = max(o.heldout_talks, 6) if paper and not tiny else o.heldout_talks
     synth, lifter_synth, heldout = (work_dir(work, k) for k in ("synth", "lifter_synth", "heldout"))
     steps = [
         ("synth", [f"talks={o.talks}", f"clips_per_talk={o.clips_per_talk}"]),
@@ -65,7 +82,7 @@ def demo_steps(o: DemoOptions) -> list[tuple[str, list[str]]]:
         ("synth", [f"talks={o.talks if tiny else o.lifter_talks}", f"clips_per_talk={o.clips_per_talk}",
                    f"out={lifter_synth}", f"seed={o.seed + 2000}"]),
         ("train lifter", [f"data=[{lifter_synth}/corpus]"] + lifter),
-        ("lift", [f"truth={synth}/corpus"]),
+        ("lift", [f"truth={synth}/corpus"] + paper),
         ("annotate import", []),
         ("annotate aggregate", []),
     ]
@@ -87,24 +104,39 @@ def demo_steps(o: DemoOptions) -> list[tuple[str, list[str]]]:
         ]
         text = text + [f"corpus={text_annotated}"]
     steps += [
-        ("train classifier", text),
-        ("train word-selector", text),
-        ("build-libraries", ["encoder=tiny"] if tiny else []),
+        ("train classifier", text + paper),
+        ("train word-selector", text + paper),
+        ("build-libraries", (["encoder=tiny"] if tiny else []) + paper),
     ]
     for i, sentence in enumerate(o.sentences):
         steps.append(("generate", [as_typed(f"text={sentence}"), f"out={work_dir(work, 'generated')}/demo_{i}"]
-                      + (["video=false"] if tiny else [])))
+                      + (["video=false"] if tiny else []) + paper))
     steps += [
         # FGD features learnt from the motion the systems are compared with (the true 3D here)
         ("train fgd-ae", [f"corpus={synth}/corpus"] + (["epochs=3"] if tiny else [])),
         # evaluated on talks no model or library has seen: a second synthetic corpus of another seed, its true
         # 3D the ground truth (eval motion refuses any model or library whose provenance holds one of them)
-        ("synth", [f"talks={o.heldout_talks}", f"clips_per_talk={o.clips_per_talk}",
+        ("synth", [f"talks={heldout_talks}", f"clips_per_talk={o.clips_per_talk}",
                    f"out={heldout}", f"seed={o.seed + 1000}"]),
         # FGD from the packaged extractor (the same in every workspace); the noise floor's training truth is the
         # demo corpus's true 3D (the packaged extractor's own training corpus is not shipped)
+        # the paper's comparison systems, trained on the demo's lifted corpus and speech (docs/baselines.md;
+        # their full 100 / 50 epochs take ~10 min on 2 cores, the demo gives them 20)
+        ("train baseline", ["name=yoon2019"] + (["epochs=2", "encoder=tiny"] if tiny else ["epochs=20"])),
+        ("train baseline", ["name=gesticulator"] + (["epochs=2", "encoder=tiny"] if tiny else ["epochs=20"])),
         ("eval motion", [f"corpus={heldout}/corpus", f"audio_dir={heldout}/audio", "split=all",
-                         f"max_segments={o.eval_segments}", f"noise_floor_corpus={synth}/corpus"]),
+                         f"max_segments={o.eval_segments}", f"noise_floor_corpus={synth}/corpus",
+                         f"systems=[{','.join(EVAL_SYSTEMS)}]"] + paper),
+        # a rating study of the paper's systems on held-out talks (docs/study.md), answered by SIMULATED raters
+        # whose true means are stated (the paper's order, Fig. 5): it shows the chain and the paper's analysis
+        # (repeated-measures ANOVA + Tukey HSD beside Wilcoxon / Holm), not how people would rate these systems
+        # (preset=paper at full size: the paper's 30 clips of about 10 s, human-likeness muted; otherwise 4 clips)
+        ("study export", [f"corpus={heldout}/corpus", f"audio_dir={heldout}/audio",
+                          f"systems=[{','.join(STUDY_SYSTEMS)}]", "sessions=4", f"size={48 if tiny else 96}"]
+         + ([] if paper and not tiny else ["segments=4"]) + paper),
+        ("study simulate", [STUDY_TRUTH, "raters=24"]),
+        ("study import", []),
+        ("study analyze", paper),
         # the same held-out talks as a dataset that ships its own labels (BEAT's take layout): exported, ingested
         # with source=beat (labels from the semantic-label files, no crowd), and the text models scored on them
         ("export beat", [f"corpus={heldout}/corpus"]),
@@ -159,6 +191,8 @@ def demo_command(cfg: dict) -> None:
                        (work_path(work, "generated"), "generated gestures: motion.mp4, motion.rrd (rerun), BVH, "
                                                       "Kinect CSV, scores"),
                        (work_path(work, "eval") / "report.md", "numerical evaluation"),
+                       (work_path(work, "study") / "analysis" / "report.md",
+                        "a rating study's analysis (SIMULATED raters: the chain, not a result)"),
                        (work_path(work, "releases"), "versioned release")):
         if path.exists():
             print(f"   {path}: {what}")

@@ -18,6 +18,7 @@ LAYOUT = {
     "classifier": "models/classifier",
     "word_selector": "models/word_selector",
     "fgd_ae": "models/fgd_ae",
+    "baselines": "models/baselines",  # tgt train baseline: <name>/ (yoon2019, gesticulator)
     "libraries": "libraries",
     "generated": "generated",
     "eval": "eval",

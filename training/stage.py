@@ -53,8 +53,10 @@ class TextModelOptions(Common):
 class ClassifierOptions(TextModelOptions):
     """configs/train_classifier.yaml."""
 
-    window: int | Literal["auto"] = "auto"
-    calibration: str = "paper"
+    preset: str = "default"  # tgt_dataset/presets.py fills the keys left None before the options are built
+    window: int | Literal["auto"] | None = None
+    calibration: str | None = None
+    class_weights: str | None = None
     augmentation: Augmentation = Augmentation()
     uncovered: str = "ignore"
 
@@ -63,10 +65,11 @@ class ClassifierOptions(TextModelOptions):
 class SelectorOptions(TextModelOptions):
     """configs/train_word_selector.yaml."""
 
+    preset: str = "default"  # tgt_dataset/presets.py fills aligner when None
     class_weights: str = "none"
     texts: str = "with_remark"
     threshold: float | Literal["auto"] = "auto"
-    aligner: int = 1
+    aligner: int | None = None
     split: SplitOptions = SplitOptions(by="paper")
 
 
@@ -83,6 +86,9 @@ def _data(o: TextModelOptions, uncovered: str = "ignore") -> DataSettings:
 
 
 def train_classifier_command(cfg: dict) -> None:
+    from tgt_dataset.presets import resolve
+
+    cfg = resolve("train classifier", cfg)  # the preset's window, calibration, class_weights where null (recorded)
     o = build_params(ClassifierOptions, cfg, "train classifier")
     augmentation = o.augmentation
     s = replace(_settings(o), calibration=o.calibration)
@@ -105,6 +111,9 @@ def train_classifier_command(cfg: dict) -> None:
 
 
 def train_word_selector_command(cfg: dict) -> None:
+    from tgt_dataset.presets import resolve
+
+    cfg = resolve("train word-selector", cfg)  # the preset's aligner where null (recorded)
     o = build_params(SelectorOptions, cfg, "train word-selector")
     s = _settings(o)
     m = train_word_selector(o.corpus, o.out, encoder=o.encoder, settings=s, data=_data(o), texts=o.texts,

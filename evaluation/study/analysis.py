@@ -81,7 +81,17 @@ def paired_matrix(ratings: pd.DataFrame, systems: list[str]) -> np.ndarray:
     return wide.dropna().to_numpy(float)
 
 
-def analyze_parallel(ratings: pd.DataFrame, systems: list[str], alpha: float, n_boot: int, seed: int) -> dict:
+PARALLEL_TESTS = ("wilcoxon_holm", "anova_tukey")
+
+
+def analyze_parallel(ratings: pd.DataFrame, systems: list[str], alpha: float, n_boot: int, seed: int,
+                     test: str = "wilcoxon_holm") -> dict:
+    """Both tests are computed and reported; `test` decides which one's significant differences rank the systems
+    (wilcoxon_holm: pairwise Wilcoxon, Holm; anova_tukey: repeated-measures ANOVA and Tukey HSD, the paper's)."""
+    from .anova import anova_tukey
+
+    if test not in PARALLEL_TESTS:
+        raise ValueError(f"test must be one of {PARALLEL_TESTS}, got {test!r}")
     rng = np.random.default_rng(seed)
     use = ratings[(ratings["kind"] == "system") & (ratings["page_kind"] == "rating")]
     x = paired_matrix(use, systems)
@@ -106,8 +116,11 @@ def analyze_parallel(ratings: pd.DataFrame, systems: list[str], alpha: float, n_
              for n, (i, j) in enumerate(pairs)]
     med = np.array([per[s]["median"] for s in systems])
     mean = np.array([per[s]["mean"] for s in systems])
-    ranking = rank_systems(systems, beats, np.nan_to_num(med, nan=-1), np.nan_to_num(mean, nan=-1))
-    return {"systems": per, "tests": tests, "beats": beats.tolist(), "ranking": ranking, "paired_observations": int(len(x))}
+    at = anova_tukey(use, systems, alpha)
+    decide = beats if test == "wilcoxon_holm" else np.asarray(at["beats"])
+    ranking = rank_systems(systems, decide, np.nan_to_num(med, nan=-1), np.nan_to_num(mean, nan=-1))
+    return {"systems": per, "tests": tests, "beats": decide.tolist(), "beats_wilcoxon_holm": beats.tolist(),
+            "ranking": ranking, "paired_observations": int(len(x)), "test": test, "anova_tukey": at}
 
 
 def analyze_pairwise(ratings: pd.DataFrame, systems: list[str], alpha: float) -> dict:

@@ -1,7 +1,9 @@
 """A study's design: blinded stimuli, pages, attention checks and the per-session orders (docs/study.md).
 
 parallel (HEMVIP-like): one page per speech item with every system's stimulus of that item, each rated on a
-0-100 slider. pairwise: one page per item and pair of systems, an A/B choice with "no preference".
+0-100 slider. pairwise: one page per item and pair of systems, an A/B choice: five levels (left clearly /
+slightly better, equal, right slightly / clearly better) with the reasons, as the GENEA leaderboard, or
+(answers=three) left / no preference / right.
 
 Attention checks, as the field uses them:
 - mismatch: a stimulus whose motion belongs to another item (the reference system's motion of that item under
@@ -75,8 +77,11 @@ def resolve_pairs(systems: list[str], pairs) -> list[tuple[str, str]]:
 
 
 def build_design(design: str, question: str, qtext: str, items: list[dict], systems: list[str],
-                 checks: CheckParams, sessions: int, seed: int, pairs=None) -> dict:
-    """The key: {design, question, question_text, systems, items, stimuli, pages, sessions}.
+                 checks: CheckParams, sessions: int, seed: int, pairs=None, answers: str | None = None,
+                 reasons: bool | None = None) -> dict:
+    """The key: {design, question, question_text, systems, items, stimuli, pages, sessions}; pairwise also
+    {answers: five | three, reasons: [{value, label}], other_reason} (pairwise_votes.resolve_answers: answers=None
+    is five).
 
     items: [{"id", "text", "duration"}]. stimuli: id -> {item, system, kind: system|mismatch|given, source_item,
     expected, overlay}. pages: id -> {item, kind: rating|pair|check, stimuli, pair, checks}. sessions: the HIT
@@ -85,6 +90,10 @@ def build_design(design: str, question: str, qtext: str, items: list[dict], syst
         raise TgtError(f"study export: design must be one of {', '.join(DESIGNS)}, got {design!r}")
     if sessions < 1:
         raise TgtError(f"study export: sessions must be at least 1, got {sessions}")
+    from .pairwise_votes import LEVEL_LABELS, EQUAL, resolve_answers
+
+    answer_opts = resolve_answers(design, question, answers, reasons)
+    equal_label = LEVEL_LABELS[EQUAL] if answer_opts.get("answers") == "five" else "No preference"
     rng = np.random.default_rng(seed)
     pair_list = resolve_pairs(systems, pairs) if design == "pairwise" else []
     k = len(items)
@@ -151,7 +160,7 @@ def build_design(design: str, question: str, qtext: str, items: list[dict], syst
             for s in (a, b):
                 sid = next(stim_ids)
                 stimuli[sid] = {"item": items[i]["id"], "system": s, "kind": "given", "source_item": items[i]["id"],
-                                "expected": "none", "overlay": "Attention check: choose 'No preference'"}
+                                "expected": "none", "overlay": f"Attention check: choose '{equal_label}'"}
                 ids.append(sid)
             pages_spec.append({"item": items[i]["id"], "kind": "check", "stimuli": ids, "pair": None,
                                "checks": [{"kind": "given", "stimulus": ids[0], "expected": "none"}]})
@@ -169,7 +178,7 @@ def build_design(design: str, question: str, qtext: str, items: list[dict], syst
                                                                         rng.permutation(len(pages[p]["stimuli"]))]}
                                                 for p in order]})
     return {"design": design, "question": question, "question_text": qtext, "systems": list(systems),
-            "items": items, "stimuli": stimuli, "pages": pages, "sessions": rows}
+            "items": items, "stimuli": stimuli, "pages": pages, "sessions": rows, **answer_opts}
 
 
 def session_duration(key: dict, session: dict) -> float:

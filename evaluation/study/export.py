@@ -24,7 +24,7 @@ from tgt_dataset.safe_ids import id_path
 from tgt_dataset.write_errors import write_sound
 
 from .design import build_design, session_duration
-from .page import render_page, safe_json
+from .page import page_options, render_page, safe_json
 from .render import Camera, fit_frames, on_figure, write_stimulus
 
 log = logging.getLogger(__name__)
@@ -84,23 +84,32 @@ def write_study(writer, key: dict, motions: dict[str, list[np.ndarray]], speech:
             st = key["stimuli"][sid]
             m = stimulus_motion(key, sid, motions, index, fps)
             mp4 = id_path(media, sid, ".mp4", where=writer.path / "private" / "key.json", what="stimulus id")
-            write_stimulus(mp4, m, fps, len(m), wav=wavs.get(st["item"]), camera=camera,
-                           overlay=st["overlay"], overlay_from=0.5)
+            if key.get("figure") == "robot":  # what the robot does with it (robot_figure.py); its speed is shown
+                from .robot_render import write_robot_stimulus
+
+                m = write_robot_stimulus(mp4, m, fps, wav=wavs.get(st["item"]), camera=camera,
+                                         overlay=st["overlay"], overlay_from=0.5)
+            else:
+                write_stimulus(mp4, m, fps, len(m), wav=wavs.get(st["item"]), camera=camera,
+                               overlay=st["overlay"], overlay_from=0.5)
             st["arm_angular_velocity"] = round(mean_arm_angular_velocity(m, fps), 6)
             rows.append({"stimulus": sid, **{k: st[k] for k in ("item", "system", "kind", "source_item")},
                          "expected": "" if st["expected"] is None else st["expected"],
                          "arm_angular_velocity": st["arm_angular_velocity"]})
     question = key["question_text"]
-    writer.file("hit.html").write_text(render_page(key["design"], question))
+    opts = page_options(key)
+    writer.file("hit.html").write_text(render_page(key["design"], question, options=opts))
     writer.file("input.csv").write_text(input_csv(key, media_base_url))
     for s in key["sessions"]:
         # previews sit one folder down, so relative media paths need ../
         pages = session_pages(key, s, media_base_url, "" if media_base_url else "../")
         writer.file(f"preview/{s['session']}.html").write_text(
-            render_page(key["design"], question, {"session_id": s["session"], "pages": safe_json(pages)}))
+            render_page(key["design"], question, {"session_id": s["session"], "pages": safe_json(pages)},
+                        options=opts))
         writer.file(f"question/{s['session']}.xml").write_text(html_question(render_page(
             key["design"], question, {"session_id": s["session"],
-                                      "pages": safe_json(session_pages(key, s, media_base_url))})))
+                                      "pages": safe_json(session_pages(key, s, media_base_url))},
+            options=opts)))
     for s in key["sessions"]:
         s["watch_seconds"] = round(session_duration(key, s), 3)
     writer.write_json("private/key.json", key)
@@ -121,7 +130,13 @@ def readme(key: dict, media_base_url: str) -> str:
     return "\n".join([
         f"# Rating study ({key['design']}): {key['question']}", "",
         f"{len(key['items'])} speech items, {len(key['systems'])} systems, {len(key['stimuli'])} stimuli, "
-        f"{len(key['pages'])} pages ({n_check} attention-check pages), {len(key['sessions'])} sessions (HITs).", "",
+        f"{len(key['pages'])} pages ({n_check} attention-check pages), {len(key['sessions'])} sessions (HITs)."
+        + (" Every system is drawn on the robot figure: its motion as the robot's joints play it."
+           if key.get("figure") == "robot" else ""), "",
+        *([("Answers: five levels (left / right clearly or slightly better, they are equal)" + (
+            ", with the reasons " + ", ".join(r["value"] for r in key["reasons"]) if key.get("reasons") else "")
+            + "." if key.get("answers") == "five" else "Answers: left / no preference / right."), ""]
+          if key["design"] == "pairwise" else []),
         "- `hit.html`: paste into an MTurk project's Design Layout (source view); `${session_id}` and `${pages}` "
         "are the columns of `input.csv`.",
         "- `input.csv`: the batch input, one row per session (the same pages in its own order). Set the "
@@ -136,13 +151,15 @@ def readme(key: dict, media_base_url: str) -> str:
 
 
 def export(o, writer, specs, items, segments, corpus, design: str, question: str, qtext: str, checks,
-           sessions: int, seed: int, fps: float, camera: Camera, audio: bool, media_base_url: str, pairs=None) -> dict:
+           sessions: int, seed: int, fps: float, camera: Camera, audio: bool, media_base_url: str, pairs=None,
+           answers: str | None = None, reasons: bool | None = None, figure: str = "avatar") -> dict:
     from .systems import produce
 
     motions = produce(o, specs, items, segments, corpus, fps, seed)
     item_rows = [{"id": it.id, "text": it.text, "duration": round(it.duration, 3)} for it in items]
     key = build_design(design, question, qtext, item_rows, [s.name for s in specs], checks, sessions, seed,
-                       pairs=pairs)
+                       pairs=pairs, answers=answers, reasons=reasons)
     key["fps"] = fps
+    key["figure"] = figure
     speech = {it.id: (it.audio, it.sample_rate) for it in items}
     return write_study(writer, key, motions, speech, fps, camera, audio, media_base_url)

@@ -2,13 +2,16 @@
 
 parallel: one page per speech item, its stimuli side by side, a 0-100 slider under each (labelled Bad .. Excellent
 like the GENEA interface). A slider starts untouched (no value, greyed); the rater must move every slider of a page
-before going on, and every page before submitting. pairwise: two videos and Left / No preference / Right.
+before going on, and every page before submitting. pairwise: two videos and the GENEA leaderboard's five levels
+(Left clearly / slightly better, They are equal, Right slightly / clearly better) with its reasons (checkboxes,
+at least one unless equal; "Other" needs its text), or with answers=three Left / No preference / Right.
 
 Per-HIT values (session id, pages) travel in hidden <textarea>s (RCDATA: neither MTurk's `${...}` substitution nor
 our HTML-escaped fill can open a tag); the script reads them as text, sets video URLs only when they are http(s) or
 relative, and writes text with textContent only. The answer is one form field, `ratings`: JSON
 {"session", "design", "pages": {page: {stimulus: rating}} (parallel) or {page: {"choice": stimulus | "none"}}
-(pairwise), "comment"}; `tgt study import` reads `Answer.ratings`.
+(pairwise; five levels add "level": the leaderboard's vote value, "strength": strong | weak | "", "reasons":
+[values], "other_reason": text), "comment"}; `tgt study import` reads `Answer.ratings`.
 """
 
 from __future__ import annotations
@@ -48,6 +51,11 @@ details#instructions { background: #f8fafc; border: 1px solid #cbd5e1; border-ra
 .value { text-align: center; font-weight: 600; min-height: 1.2em; }
 #choice { text-align: center; margin: 14px 0; font-size: 1.05em; }
 #choice label { margin: 0 14px; }
+#choice.five label { margin: 0 8px; white-space: nowrap; }
+#reasons { max-width: 760px; margin: 10px auto; text-align: left; border: 1px solid #cbd5e1; border-radius: 6px; }
+#reasons.disabled { background: #f0f0f0; color: #94a3b8; }
+#reasons label { display: block; margin: 4px 0; white-space: normal; }
+#reasons input[type=text] { width: 95%; margin: 2px 0 4px 22px; }
 #nav { display: flex; gap: 10px; justify-content: center; margin: 16px 0; }
 button { font-size: 1em; padding: 6px 16px; }
 #messages { color: #b91c1c; white-space: pre-line; text-align: center; min-height: 1.2em; }
@@ -64,9 +72,7 @@ __INSTRUCTIONS__
 <div id="progress"></div>
 <div id="stimuli"></div>
 <div id="choice" hidden>
-  <label><input type="radio" name="choice" id="choice-left" value="left"> Left is better</label>
-  <label><input type="radio" name="choice" id="choice-none" value="none"> No preference</label>
-  <label><input type="radio" name="choice" id="choice-right" value="right"> Right is better</label>
+__CHOICES__
 </div>
 <div id="messages"></div>
 <form id="hit-form" method="POST" action="#">
@@ -90,12 +96,22 @@ watch the videos to the end; follow any instruction you see in a video.</p>""",
     "pairwise": """<p>Each page shows two short videos of the same speech, each with a different motion of the same
 figure. Watch both (with sound), then choose the better one, or <i>No preference</i> when you cannot tell them
 apart. Some pages check that you watch the videos to the end; follow any instruction you see in a video.</p>""",
+    "pairwise_five": """<p>Each page shows two short videos of the same speech, each with a different motion of the
+same figure. Watch both (with sound), then say how they compare: left or right <i>clearly</i> better, left or right
+<i>slightly</i> better, or <i>They are equal</i> when you cannot tell them apart.__REASONS_HELP__ Some pages check
+that you watch the videos to the end; follow any instruction you see in a video.</p>""",
 }
+THREE_CHOICES = """  <label><input type="radio" name="choice" id="choice-left" value="left"> Left is better</label>
+  <label><input type="radio" name="choice" id="choice-none" value="none"> No preference</label>
+  <label><input type="radio" name="choice" id="choice-right" value="right"> Right is better</label>"""
 
 JS = r"""
 (function () {
   "use strict";
   var DESIGN = "__DESIGN__";
+  var FIVE = DESIGN === "pairwise" && "__ANSWERS__" === "five";
+  var EQUAL = "TheyAreEqual", OTHER = "__OTHER__";
+  var LEVELS = ["LeftClearlyBetter", "LeftSlightlyBetter", EQUAL, "RightSlightlyBetter", "RightClearlyBetter"];
   function $(id) { return document.getElementById(id); }
   function carrier(name) { var e = $("hit-" + name); return e ? e.value : ""; }
   function param(name) {
@@ -116,13 +132,23 @@ JS = r"""
     pages.forEach(function (p) {
       var a = {};
       if (DESIGN === "parallel") p.stimuli.forEach(function (s) { a[String(s.id)] = null; });
+      else if (FIVE) { a.choice = null; a.level = null; a.strength = null; a.reasons = []; a.other_reason = ""; }
       else a.choice = null;
       state.answers[String(p.page)] = a;
     });
     return true;
   }
+  function reasonBoxes() {
+    return Array.prototype.slice.call(document.querySelectorAll("#reasons input[type=checkbox]"));
+  }
+  function reasonsDone(a) {
+    if (!reasonBoxes().length || a.level === EQUAL) return true;
+    if (!a.reasons.length) return false;
+    return a.reasons.indexOf(OTHER) < 0 || a.other_reason.replace(/\s+/g, "") !== "";
+  }
   function pageDone(i) {
     var a = state.answers[String(pages[i].page)];
+    if (FIVE) return a.level !== null && reasonsDone(a);
     return Object.keys(a).every(function (k) { return a[k] !== null; });
   }
   function render() {
@@ -155,7 +181,11 @@ JS = r"""
       }
       box.appendChild(card);
     });
-    if (DESIGN === "pairwise") {
+    if (FIVE) {
+      $("choice").hidden = false;
+      LEVELS.forEach(function (lv) { $("level-" + lv).checked = a.level === lv; });
+      showReasons(a);
+    } else if (DESIGN === "pairwise") {
       $("choice").hidden = false;
       ["left", "none", "right"].forEach(function (c) {
         var r = $("choice-" + c);
@@ -175,7 +205,33 @@ JS = r"""
     a.choice = c === "none" ? "none" : String(p.stimuli[c === "left" ? 0 : 1].id);
     message("");
   }
+  function showReasons(a) {
+    var box = $("reasons"); if (!box) return;
+    var off = a.level === null || a.level === EQUAL;
+    box.className = off ? "disabled" : "";
+    reasonBoxes().forEach(function (c) { c.disabled = off; c.checked = a.reasons.indexOf(c.value) >= 0; });
+    var t = $("other-reason"); if (t) { t.disabled = off; t.value = a.other_reason; }
+  }
+  function chooseLevel(lv) {
+    var p = pages[state.page], a = state.answers[String(p.page)];
+    a.level = lv;
+    a.choice = lv === EQUAL ? "none" : String(p.stimuli[lv.indexOf("Left") === 0 ? 0 : 1].id);
+    a.strength = lv === EQUAL ? "" : (lv.indexOf("Clearly") >= 0 ? "strong" : "weak");
+    if (lv === EQUAL) { a.reasons = []; a.other_reason = ""; }  // the leaderboard asks no reason for a tie
+    showReasons(a); message("");
+  }
+  function toggleReason() {
+    var a = state.answers[String(pages[state.page].page)];
+    a.reasons = reasonBoxes().filter(function (c) { return c.checked; }).map(function (c) { return c.value; });
+    if (a.reasons.indexOf(OTHER) < 0) { a.other_reason = ""; var t = $("other-reason"); if (t) t.value = ""; }
+    message("");
+  }
   function missing(i) {
+    if (FIVE) {
+      var a = state.answers[String(pages[i].page)];
+      if (a.level === null) return "Choose how the left and right videos compare before going on.";
+      return "Choose at least one reason (and describe 'Other' when you choose it) before going on.";
+    }
     return DESIGN === "parallel" ? "Move every slider on this page to rate each video before going on." :
       "Choose Left, No preference or Right before going on.";
   }
@@ -198,7 +254,7 @@ JS = r"""
     var bad = problems();
     if (bad.length) {
       ev.preventDefault();
-      message("Pages not finished: " + bad.join(", ") + ". " + missing(0));
+      message("Pages not finished: " + bad.join(", ") + ". " + missing(bad[0] - 1));
       state.page = bad[0] - 1; render(); return;
     }
     submitAnswer(ev, "ratings", answer());
@@ -208,7 +264,21 @@ __SUBMIT_JS__  function init() {
     if (param("assignmentId") === "ASSIGNMENT_ID_NOT_AVAILABLE") {
       var b = $("banner"); b.hidden = false; b.textContent = "Preview: accept the HIT to start rating.";
     }
-    ["left", "none", "right"].forEach(function (c) { $("choice-" + c).addEventListener("change", function () { choose(c); }); });
+    if (FIVE) {
+      LEVELS.forEach(function (lv) { $("level-" + lv).addEventListener("change", function () { chooseLevel(lv); }); });
+      reasonBoxes().forEach(function (c) { c.addEventListener("change", toggleReason); });
+      var t = $("other-reason");
+      if (t) t.addEventListener("input", function () {
+        var a = state.answers[String(pages[state.page].page)];
+        a.other_reason = t.value;
+        if (t.value && a.reasons.indexOf(OTHER) < 0) {  // typing a reason chooses "Other"
+          var o = $("reason-" + OTHER); if (o) { o.checked = true; toggleReason(); a.other_reason = t.value; }
+        }
+        message("");
+      });
+    } else if (DESIGN === "pairwise") {
+      ["left", "none", "right"].forEach(function (c) { $("choice-" + c).addEventListener("change", function () { choose(c); }); });
+    }
     $("next-btn").addEventListener("click", next);
     $("prev-btn").addEventListener("click", prev);
     $("hit-form").addEventListener("submit", onSubmit);
@@ -220,21 +290,66 @@ __SUBMIT_JS__  function init() {
 """
 
 
+def page_options(key: dict) -> dict:
+    """render_page's answer settings from a study key (a key without them: the three-level pairwise page)."""
+    from .pairwise_votes import key_answers
+
+    return {"answers": key_answers(key) or "three", "reasons": list(key.get("reasons") or [])}
+
+
+def _choices(answers: str, reasons: list[dict]) -> str:
+    """The pairwise answer's controls: three radios, or five radios and the reasons' checkboxes."""
+    from .pairwise_votes import LEVEL_LABELS, LEVELS
+
+    if answers != "five":
+        return THREE_CHOICES
+    e = html.escape
+    out = ['  <div id="levels">'] + [
+        f'  <label><input type="radio" name="level" id="level-{lv}" value="{lv}"> {e(LEVEL_LABELS[lv])}</label>'
+        for lv in LEVELS] + ["  </div>"]
+    if reasons:
+        out.append('  <fieldset id="reasons" class="disabled"><legend>What made the better video better? '
+                   '(choose every reason that applies)</legend>')
+        for k, r in enumerate(reasons):
+            v = e(r["value"], quote=True)
+            out.append(f'    <label><input type="checkbox" id="reason-{v}" value="{v}" disabled> '
+                       f'{e(r["label"])}</label>')
+            if k == len(reasons) - 1:
+                out.append('    <input type="text" id="other-reason" maxlength="2000" disabled '
+                           'placeholder="Please specify the reason..." aria-label="other reason">')
+        out.append("  </fieldset>")
+    return "\n".join(out)
+
+
 def render_page(design: str, question: str, values: dict[str, str] | None = None,
-                title: str = "Rate the gestures of a speaking figure") -> str:
+                title: str = "Rate the gestures of a speaking figure", options: dict | None = None) -> str:
     """The whole page. values=None: the MTurk template with `${session_id}`, `${pages}` placeholders; else the
-    given per-HIT values HTML-escaped into the page (a preview for local use and tests)."""
+    given per-HIT values HTML-escaped into the page (a preview for local use and tests). options (pairwise):
+    {"answers": five | three, "reasons": [{value, label}]} (page_options(key)); None: the three-level page."""
     if values is None:
         carried = {name: "${" + name + "}" for name in FIELDS}
     else:
         carried = {name: html.escape(str(values[name]), quote=True) for name in FIELDS}
     carriers = "\n".join(f'<textarea id="hit-{n.replace("_", "-")}" hidden readonly>{carried[n]}</textarea>'
                          for n in FIELDS)
-    body = (BODY.replace("__INSTRUCTIONS__", INSTRUCTIONS[design])
-            .replace("__TITLE__", html.escape(title)).replace("__QUESTION__", html.escape(question)))
     if design not in ("parallel", "pairwise"):
         raise ValueError(f"design must be parallel or pairwise, got {design!r}")
-    js = JS.replace("__DESIGN__", design).replace("__SUBMIT_JS__", SUBMIT_JS)
+    options = options or {}
+    answers = options.get("answers") or "three"
+    if answers not in ("five", "three"):
+        raise ValueError(f"answers must be five or three, got {answers!r}")
+    reasons = list(options.get("reasons") or []) if answers == "five" else []
+    instructions = INSTRUCTIONS[design]
+    if design == "pairwise" and answers == "five":
+        instructions = INSTRUCTIONS["pairwise_five"].replace("__REASONS_HELP__", (
+            " Unless they are equal, tick every reason that made the better one better." if reasons else ""))
+    body = (BODY.replace("__INSTRUCTIONS__", instructions).replace("__CHOICES__", _choices(answers, reasons))
+            .replace("__TITLE__", html.escape(title)).replace("__QUESTION__", html.escape(question)))
+    other = reasons[-1]["value"] if reasons else ""
+    if not all(isinstance(r.get("value"), str) and r["value"].isidentifier() for r in reasons):
+        raise ValueError("reason values must be identifiers (they become element ids and a script constant)")
+    js = (JS.replace("__DESIGN__", design).replace("__ANSWERS__", answers).replace("__OTHER__", other)
+          .replace("__SUBMIT_JS__", SUBMIT_JS))
     return ("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
             "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n"
             f"<title>{html.escape(title)}</title>\n<style>{CSS}</style>\n</head>\n<body>\n"

@@ -96,6 +96,10 @@ def report_md(key: dict, res: dict, vel: dict, imported: dict, alpha: float, n_b
         for t in res["tests"]:
             lines.append(f"| {e(t['a'])} | {e(t['b'])} | {t['median_difference']:.1f} | {t['mean_difference']:.1f} | "
                          f"{_p(t['p'])} | {_p(t['p_holm'])} | {'yes: ' + e(t['winner']) + ' better' if t['significant'] else 'no'} |")
+        lines += anova_tukey_md(res["anova_tukey"], alpha)
+        lines += ["", "The ranking and the table of which system beats which below use the "
+                  + ("pairwise Wilcoxon tests with Holm's correction." if res.get("test", "wilcoxon_holm") ==
+                     "wilcoxon_holm" else "repeated-measures ANOVA and Tukey HSD (the paper's test).")]
     else:
         lines += [f"## Preferences (two-sided binomial tests of the decided answers; Holm-Bonferroni, α = {alpha})", "",
                   "| A | B | prefer A | prefer B | no preference | p | p (Holm) | significant |",
@@ -122,3 +126,22 @@ def report_md(key: dict, res: dict, vel: dict, imported: dict, alpha: float, n_b
         lines.append(f"Too few distinct stimuli ({vel['n']}) for a correlation.")
     lines += [""] + [f"![{p}]({p})" for p in pictures] + ["", "ranking: " + " > ".join(order), ""]
     return "\n".join(lines)
+
+
+def anova_tukey_md(at: dict, alpha: float) -> list[str]:
+    """The paper's test: one-way repeated-measures ANOVA (raters as subjects) and Tukey HSD."""
+    a = at["anova"]
+    lines = ["", f"## One-way repeated-measures ANOVA and Tukey HSD (the paper's test; raters as subjects, "
+             f"α = {alpha})", ""]
+    if not np.isfinite(a["F"]):
+        return lines + [f"Too few raters who rated every system ({a['n']}) for the ANOVA.", ""]
+    lines += [f"{a['n']} raters rated all {a['k']} systems. F({a['df_systems']}, {a['df_error']}) = {a['F']:.2f}, "
+              f"p {_p(a['p'])}; Greenhouse-Geisser ε = {a['epsilon_gg']:.3f}, corrected p {_p(a['p_gg'])}; "
+              f"partial η² = {a['partial_eta_sq']:.3f}.", "",
+              f"| A | B | mean A−B | {100 * (1 - alpha):.0f}% CI (Tukey) | q | p (Tukey) | significant |",
+              "|---|---|---|---|---|---|---|"]
+    for t in at["tukey"]:
+        lines.append(f"| {e(t['a'])} | {e(t['b'])} | {t['mean_difference']:.1f} | [{t['ci_low']:.1f}, "
+                     f"{t['ci_high']:.1f}] | {t['q']:.2f} | {_p(t['p'])} | "
+                     f"{'yes: ' + e(t['winner']) + ' better' if t['significant'] else 'no'} |")
+    return lines

@@ -21,7 +21,10 @@ log = logging.getLogger(__name__)
 
 RATING_COLUMNS = {"assignment": "str", "hit": "str", "worker": "str", "session": "str", "page": "str",
                   "page_kind": "str", "item": "str", "stimulus": "str", "system": "str", "kind": "str",
-                  "rating": "float", "choice": "str", "filtered": "bool", "filter_reason": "str"}
+                  "rating": "float", "choice": "str", "strength": "str", "reasons": "str", "other_reason": "str",
+                  "filtered": "bool", "filter_reason": "str"}
+# strength: pairwise five-level "strong" (clearly) | "weak" (slightly) | "" (equal, three-level, parallel);
+# reasons: a JSON list of the chosen reason values ("[]" when none); other_reason: the free text
 CHECK_COLUMNS = {"assignment": "str", "worker": "str", "page": "str", "check": "str", "stimulus": "str",
                  "expected": "str", "answered": "str", "passed": "bool"}
 
@@ -41,8 +44,37 @@ def _parse(text: str, key: dict, session: str) -> tuple[dict, str]:
     return ans["pages"], ""
 
 
-def _page_records(key: dict, page: str, got, design: str) -> tuple[list[dict], str]:
-    """Ratings of one page (stimulus, rating, choice), or a problem."""
+def _pair_answer(key: dict, page: str, got: dict, c: str, shown) -> tuple[dict, str]:
+    """The five-level answer's strength, reasons and other reason, or a problem (an answer whose level and choice
+    disagree, or with reasons not on the page)."""
+    from .pairwise_votes import EQUAL, LEVELS, OTHER_REASON_MAX, key_answers, key_reasons, strength_of
+
+    if key_answers(key) != "five":
+        return {"strength": "", "reasons": "[]", "other_reason": ""}, ""
+    level = got.get("level")
+    if level not in LEVELS:
+        return {}, f"page {page}: level {excerpt(str(level), 24)} is not one of {', '.join(LEVELS)}"
+    order = list(shown) if shown else list(key["pages"][page]["stimuli"])
+    want = "none" if level == EQUAL else order[0 if level.startswith("Left") else 1]
+    if shown and c != want or not shown and (c == "none") != (level == EQUAL):
+        return {}, f"page {page}: level {level} disagrees with the choice"
+    reasons = got.get("reasons", [])
+    allowed = key_reasons(key)
+    if not isinstance(reasons, list) or not all(isinstance(r, str) for r in reasons):
+        return {}, f"page {page}: reasons must be a list of reason values"
+    unknown = [r for r in reasons if r not in allowed]
+    if unknown:
+        return {}, f"page {page}: reason {excerpt(unknown[0], 30)} is not one the page offers"
+    other = got.get("other_reason", "")
+    if not isinstance(other, str) or len(other) > OTHER_REASON_MAX:
+        return {}, f"page {page}: other_reason must be a text of at most {OTHER_REASON_MAX} characters"
+    return {"strength": strength_of(level), "reasons": json.dumps(list(dict.fromkeys(reasons)), separators=(",", ":")),
+            "other_reason": other}, ""
+
+
+def _page_records(key: dict, page: str, got, design: str, shown=None) -> tuple[list[dict], str]:
+    """Ratings of one page (stimulus, rating, choice, strength, reasons, other_reason), or a problem. shown: the
+    page's stimuli in the order this session showed them (left first), to check a five-level answer's side."""
     spec = key["pages"][page]
     if not isinstance(got, dict):
         return [], f"page {page} answer is not an object"
@@ -57,7 +89,8 @@ def _page_records(key: dict, page: str, got, design: str) -> tuple[list[dict], s
                     f"page {page}: rating {excerpt(str(v), 20)} is not a number"
             if not (np.isfinite(x) and 0 <= x <= 100):
                 return [], f"page {page}: rating {x:g} is outside 0-100"
-            out.append({"stimulus": sid, "rating": x, "choice": ""})
+            out.append({"stimulus": sid, "rating": x, "choice": "", "strength": "", "reasons": "[]",
+                        "other_reason": ""})
         unknown = set(got) - set(spec["stimuli"])
         if unknown:
             return [], f"page {page}: {len(unknown)} rated stimuli are not on the page"
@@ -65,7 +98,10 @@ def _page_records(key: dict, page: str, got, design: str) -> tuple[list[dict], s
     c = got.get("choice")
     if c != "none" and c not in spec["stimuli"]:
         return [], f"page {page}: choice {excerpt(str(c), 20)} is neither a stimulus of the page nor 'none'"
-    return [{"stimulus": sid, "rating": np.nan, "choice": str(c)} for sid in spec["stimuli"]], ""
+    extra, problem = _pair_answer(key, page, got, c, shown)
+    if problem:
+        return [], problem
+    return [{"stimulus": sid, "rating": np.nan, "choice": str(c), **extra} for sid in spec["stimuli"]], ""
 
 
 def score_checks(key: dict, page: str, recs: list[dict]) -> list[dict]:
@@ -86,12 +122,13 @@ def score_checks(key: dict, page: str, recs: list[dict]) -> list[dict]:
                 expected, answered = "below the matched reference", f"{got:g} vs {ref:g}"
         else:
             choice = recs[0]["choice"] if recs else ""
+            equal = "they are equal" if key.get("answers") == "five" else "no preference"
             if c["kind"] == "given":
-                ok, expected = choice == c["expected"], "no preference"
+                ok, expected = choice == c["expected"], equal
             else:
                 ok, expected = choice != c["stimulus"], "not the mismatched stimulus"
-            answered = "no preference" if choice == "none" else ("mismatched" if choice == c["stimulus"] else
-                                                                  "the other stimulus")
+            answered = equal if choice == "none" else ("mismatched" if choice == c["stimulus"] else
+                                                       "the other stimulus")
         out.append({"page": page, "check": c["kind"], "stimulus": c["stimulus"], "expected": expected,
                     "answered": answered, "passed": bool(ok)})
     return out
@@ -139,8 +176,9 @@ def import_study(results, key: dict, params) -> tuple[pd.DataFrame, pd.DataFrame
                     problem = f"{len(absent)} of {len(wanted)} pages unanswered"
             if not problem:
                 passed = []
+                shown = {p["page"]: p["stimuli"] for p in sessions[session]["pages"]}
                 for pg in wanted:
-                    recs, problem = _page_records(key, pg, pages[pg], design)
+                    recs, problem = _page_records(key, pg, pages[pg], design, shown.get(pg))
                     if problem:
                         break
                     for c in score_checks(key, pg, recs):

@@ -6,7 +6,10 @@ shared by every rater (the systems' stimuli differ from their system's mean). A 
 mean is its reference system's minus `mismatch_penalty`; a given-answer check is answered as asked (+- 1).
 Inattentive raters answer uniformly at random, never notice the checks and finish far faster than the videos
 last. Pairwise: a rater prefers the stimulus with the higher perceived rating, "no preference" when the two are
-within `tie_band`. The same model, vectorised, drives the many-study check of the analysis (analysis.py).
+within `tie_band`; on a five-level page the preference is "clearly" when the two differ by `strong_band` or more,
+else "slightly", and a decided answer gives reasons: each of the page's listed reasons (not "Other") with
+probability 0.35, at least one, and "Other" with a text in 5 % of answers (inattentive raters: a random level and
+one random reason). The same model, vectorised, drives the many-study check of the analysis (analysis.py).
 """
 
 from __future__ import annotations
@@ -30,18 +33,59 @@ class RaterParams:
     low_approval: float = 0.05  # fraction of raters whose approval history fails the worker filter
     mismatch_penalty: float = 30.0  # how much worse the mismatched-speech stimulus is than its reference
     tie_band: float = 5.0  # pairwise: "no preference" when the perceived ratings are this close
+    strong_band: float = 20.0  # pairwise five-level: "clearly better" when the perceived ratings differ this much
     velocity_slope: float = 0.0  # rating points per rad/s of a stimulus's mean arm angular velocity above the
     #   study's mean (the paper saw over-smooth, slow gestures rated low); 0: ratings ignore the motion's speed
 
     def __post_init__(self):
         if not np.isfinite(self.velocity_slope):
             raise TgtError(f"study simulate: velocity_slope must be a number, got {self.velocity_slope}")
-        for k in ("bias_sd", "noise_sd", "stimulus_sd", "mismatch_penalty", "tie_band"):
+        for k in ("bias_sd", "noise_sd", "stimulus_sd", "mismatch_penalty", "tie_band", "strong_band"):
             if not np.isfinite(getattr(self, k)) or getattr(self, k) < 0:
                 raise TgtError(f"study simulate: {k} must be a number >= 0, got {getattr(self, k)}")
         for k in ("inattentive", "low_approval"):
             if not 0 <= getattr(self, k) <= 1:
                 raise TgtError(f"study simulate: {k} must be a fraction in [0, 1], got {getattr(self, k)}")
+        if self.strong_band < self.tie_band:
+            raise TgtError(f"study simulate: strong_band ({self.strong_band}) must be at least tie_band "
+                           f"({self.tie_band})")
+
+
+REASON_RATE = 0.35  # each listed reason's chance in a decided simulated answer
+OTHER_RATE = 0.05  # the chance of "Other" with a text
+
+
+def five_level_answer(ids: list[str], d: float | None, reasons: list[str], attentive: bool, p: RaterParams,
+                      rng: np.random.Generator) -> dict:
+    """A five-level page's answer: d the perceived left - right difference (None: the rater was asked for "They
+    are equal" and saw it)."""
+    from .pairwise_votes import EQUAL, LEVELS, strength_of
+
+    if d is None:
+        level = EQUAL
+    elif not attentive:
+        level = LEVELS[int(rng.integers(len(LEVELS)))]
+    elif abs(d) < p.tie_band:
+        level = EQUAL
+    else:
+        side = "Left" if d > 0 else "Right"
+        level = side + ("ClearlyBetter" if abs(d) >= p.strong_band else "SlightlyBetter")
+    choice = "none" if level == EQUAL else (ids[0] if level.startswith("Left") else ids[1])
+    chosen, other = [], ""
+    if level != EQUAL and reasons:
+        listed, other_value = reasons[:-1], reasons[-1]
+        if not attentive:
+            chosen = [reasons[int(rng.integers(len(reasons)))]]
+        else:
+            chosen = [r for r in listed if rng.random() < REASON_RATE]
+            if not chosen and listed:
+                chosen = [listed[int(rng.integers(len(listed)))]]
+            if rng.random() < OTHER_RATE:
+                chosen.append(other_value)
+        if other_value in chosen:
+            other = "simulated other reason"
+    return {"choice": choice, "level": level, "strength": strength_of(level), "reasons": chosen,
+            "other_reason": other}
 
 
 def perceived(true: np.ndarray, bias: np.ndarray, attentive: np.ndarray, p: RaterParams,
@@ -78,7 +122,11 @@ def parse_truth(truth, systems: list[str]) -> dict[str, float]:
 def answer_session(key: dict, session: dict, truth: dict[str, float], bias: float, attentive: bool,
                    stim_dev: dict[str, float], p: RaterParams, rng: np.random.Generator) -> dict:
     """One rater's answer to a session, in the page's format."""
+    from .pairwise_votes import key_answers, key_reasons
+
     stimuli = key["stimuli"]
+    five = key_answers(key) == "five"
+    reasons = key_reasons(key)
 
     def true_of(sid):
         st = stimuli[sid]
@@ -95,6 +143,9 @@ def answer_session(key: dict, session: dict, truth: dict[str, float], bias: floa
                 for s in ids:
                     if stimuli[s]["kind"] == "given":
                         ans[s] = int(np.clip(stimuli[s]["expected"] + rng.integers(-1, 2), 0, 100))
+        elif five:
+            given = attentive and any(stimuli[s]["kind"] == "given" for s in ids)
+            ans = five_level_answer(ids, None if given else float(r[0] - r[1]), reasons, attentive, p, rng)
         else:
             if attentive and any(stimuli[s]["kind"] == "given" for s in ids):
                 choice = "none"

@@ -22,7 +22,8 @@ from tgt_dataset.safe_ids import id_path
 log = logging.getLogger(__name__)
 
 GENERATED = ("ours", "ours_paper", "random", "robot")
-BUILT_IN = ("ground_truth",) + GENERATED
+BASELINES = ("yoon2019", "gesticulator")  # `tgt train baseline` models (training/motion_baselines.py)
+BUILT_IN = ("ground_truth",) + GENERATED + BASELINES
 
 
 @dataclass
@@ -75,8 +76,9 @@ def parse_systems(values) -> list[SystemSpec]:
     return out
 
 
-def corpus_items(corpus, audio_dir, split: str, n: int, seed: int) -> list:
-    """n held-out segments (seeded choice, in corpus order) that have 3D motion and their own speech."""
+def corpus_items(corpus, audio_dir, split: str, n: int, seed: int, target_s: float | None = None) -> list:
+    """n held-out segments (seeded choice, in corpus order) that have 3D motion and their own speech;
+    target_s: the n whose duration is nearest to it (the paper's clips of about 10 s; seeded among equals)."""
     from evaluation.stage import eval_segments, segment_speech
 
     segs = eval_segments(corpus, split, 0)
@@ -88,7 +90,12 @@ def corpus_items(corpus, audio_dir, split: str, n: int, seed: int) -> list:
     if n > len(with_speech):
         raise TgtError(f"{corpus.path}: {n} segments asked for, only {len(with_speech)} {split!r} segments have "
                        "3D motion and speech")
-    pick = sorted(np.random.default_rng(seed).choice(len(with_speech), size=n, replace=False))
+    if target_s is None:
+        pick = sorted(np.random.default_rng(seed).choice(len(with_speech), size=n, replace=False))
+    else:
+        order = np.random.default_rng(seed).permutation(len(with_speech))
+        near = sorted(order, key=lambda i: abs(float(with_speech[int(i)].duration) - float(target_s)))
+        pick = sorted(int(i) for i in near[:n])
     items, segments = [], []
     for i in pick:
         seg = with_speech[int(i)]
@@ -163,6 +170,19 @@ def produce(o, specs: list[SystemSpec], items: list[Item], segments: list | None
                 method = {"ours_paper": "ours"}.get(n, n)
                 m = gen.generate(method=method, seed=seed + k, speech=speech, config=configs[n], analysis=analysis)
                 out[n].append(m.positions)
+    baselines = [n for n in names if n in BASELINES]
+    if baselines:  # the paper's comparison systems, on each item's speech (after the same held-out check)
+        from training.motion_baselines import BaselineFolders, folder_of, load_systems, motion_at
+
+        folders = getattr(o, "baselines", None) or BaselineFolders()
+        models = load_systems(baselines, folders, getattr(o, "work", "./tgt-work"))
+        if segments is not None:
+            from library_build.heldout import check_held_out
+
+            check_held_out(corpus, [s.id for s in segments],
+                           {f"{b}_model": ("baseline", folder_of(folders, b, o.work)) for b in baselines})
+        for b, model in models.items():
+            out[b] = [motion_at(model, fps, item.audio, item.sample_rate, item.words, item.duration) for item in items]
     for s in specs:
         if s.folder is None:
             continue

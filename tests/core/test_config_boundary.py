@@ -34,6 +34,7 @@ OPTIONS = {  # command -> the frozen dataclass its handler builds from the confi
     "build-libraries": "library_build.stage:BuildLibrariesOptions",
     "qa library": "library_build.qa:QALibraryOptions",
     "generate": "library_build.generate_stage:GenerateOptions",
+    "train baseline": "evaluation.baseline_stage:BaselineOptions",
     "train fgd-ae": "evaluation.stage:FGDOptions",
     "eval motion": "evaluation.stage:EvalMotionOptions",
     "study export": "evaluation.study.stage:StudyExportOptions",
@@ -49,6 +50,7 @@ MANDATORY = {  # values for the `???` keys
     "tts": ["text=hi"], "validate": ["path=/p"], "ingest": ["source=openpose", "input=/p"],
     "laban": ["input=/p", "output=/q"], "predict classifier": ["text=hi"], "study simulate": ["truth={a: 1}"],
     "release": ["version=1.0.0"], "release verify": ["path=/p"],
+    "train baseline": ["name=yoon2019"],
 }
 # Fields a direct caller may set that the YAML leaves out (the recorded configs, and so the artifacts' bytes,
 # stay as they were); each is overridden or fixed by the stage.

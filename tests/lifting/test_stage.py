@@ -266,6 +266,7 @@ def test_eval_lift_options_match_the_lift_config():
     from dataclasses import asdict
 
     from tgt_dataset.lifting.lift import LiftParams
+    from tgt_dataset.presets import resolve
     ev = compose_config("eval_lifter", [])["lift"]
-    lift = compose_config("lift", [])
+    lift = resolve("lift", compose_config("lift", []))  # the default preset's smooth_3d (lift.yaml: null)
     assert dict(ev) == asdict(LiftParams()) == {k: lift[k] for k in asdict(LiftParams())}

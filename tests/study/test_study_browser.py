@@ -28,7 +28,8 @@ SYSTEMS = ["ground_truth", "ours", "robot"]
 
 def _study(design: str, tmp: Path):
     key = build_design(design, "human_likeness", "How human-like? <b>bold?</b>", ITEMS, SYSTEMS,
-                       CheckParams(mismatch=1, given=1), sessions=1, seed=5)
+                       CheckParams(mismatch=1, given=1), sessions=1, seed=5,
+                       answers="three" if design == "pairwise" else None)  # five levels: test_pairwise_five_browser
     sess = key["sessions"][0]
     pages = session_pages(key, sess, "")
     pages[0]["stimuli"][0]["video"] = "javascript:window.__xss=1"  # a hostile cell never becomes a src

@@ -131,6 +131,11 @@ def test_pairwise_study(study_inputs, tmp_path, capsys):
     assert capsys.readouterr().out.strip().splitlines()[-1] == "ranking: ground_truth > lively > calm"
     report = (out / "analysis" / "report.md").read_text()
     assert "binomial" in report and "no preference" in report
+    # the answers as the leaderboard's votes: Elo with rater-bootstrap intervals, in the truth's order
+    elo = json.loads((out / "analysis" / "elo.json").read_text())
+    assert elo["ground_truth"]["elo"] > elo["lively"]["elo"] > elo["calm"]["elo"]
+    assert all(v["ci95"][0] <= v["elo"] <= v["ci95"][1] for v in elo.values())
+    assert "Elo (Bradley-Terry" in report and (out / "analysis" / "elo.png").is_file()
 
 
 def test_import_flags_broken_answers(parallel_study, tmp_path):

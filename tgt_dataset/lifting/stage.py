@@ -61,7 +61,10 @@ class TrainLifterOptions(TrainParams, Common):
     stream: str = "3d"
     split_by: str = "speaker"
     val_fraction: float = 0.2
-    model: str = "temporal"
+    preset: str = "default"  # tgt_dataset/presets.py fills the keys left None before the options are built
+    model: str | None = None
+    residual: bool | None = None
+    xy_from_2d: bool | None = None
     temporal: TemporalParams = TemporalParams()
     temporal_noise: TemporalNoise = TemporalNoise()
     cameras: CameraRanges = CameraRanges()
@@ -123,6 +126,9 @@ def run_train_lifter(data: list[Path], out: Path, params: TrainParams, ranges: C
 
 
 def train_lifter_command(cfg: dict) -> None:
+    from tgt_dataset.presets import resolve
+
+    cfg = resolve("train lifter", cfg)  # the preset's model, residual, xy_from_2d where null (recorded)
     o = build_params(TrainLifterOptions, cfg, "train lifter")
     set_threads(o.threads)
     out = Path(o.out)
@@ -144,6 +150,8 @@ class LiftOptions(LiftParams, Common):
     corpus: str
     lifter: str = "auto"
     out: str
+    preset: str = "default"  # tgt_dataset/presets.py fills smooth_3d when None
+    smooth_3d: str | None = None
     stream: str = "2d"
     kinect: bool = True
     kinect_depth_m: float = 2.5
@@ -157,6 +165,10 @@ class LiftOptions(LiftParams, Common):
     resume: bool | str = "auto"
     image_width: float | None = None  # pixels of the source video: normalised 2D is scaled to them (image_size.py)
     image_height: float | None = None
+
+    def __post_init__(self):  # smooth_3d None: the preset's, filled before the options are built (presets.py)
+        if self.smooth_3d is not None:
+            super().__post_init__()
 
 
 def align_truth(truth: PoseSequence | None, lifted: PoseSequence) -> tuple[np.ndarray, np.ndarray, slice] | None:
@@ -349,6 +361,19 @@ def lift_jobs(corpus, truth_corpus=None) -> list:
             for v, segs in by_video.items()]
 
 
+def check_paper_lifter(lifter_dir) -> None:
+    """preset=paper lifts with a frame-wise lifter (Martinez et al. 2017), as the authors did."""
+    from tgt_dataset.input_guard import read_json
+
+    from .model import FRAME
+
+    f = Path(lifter_dir) / "lifter.json"
+    model = (read_json(f, what="a lifter description") or {}).get("model", FRAME) if f.is_file() else None
+    if model != FRAME:
+        raise TgtError(f"lift preset=paper: the lifter {lifter_dir} is {model or 'unknown'!r}, the paper's is frame-wise "
+                       f"(Martinez et al. 2017): train one with `tgt train lifter preset=paper` and pass lifter=<it>")
+
+
 LIFT_RUN_KEYS = ("executor", "ray_address", "workers", "gpus_per_task", "resume")  # how it ran, not what it made
 
 
@@ -363,11 +388,16 @@ def lift_command(cfg: dict) -> None:
 
     from .packaged import describe, resolve_lifter
 
+    from tgt_dataset.presets import resolve
+
+    cfg = resolve("lift", cfg)  # the preset's smooth_3d where null (recorded)
     o = build_params(LiftOptions, cfg, "lift")
     set_threads(o.threads)
     out = Path(o.out)
     lifter_dir, kind = resolve_lifter(o.lifter, o.work)  # auto: the workspace's lifter, else the packaged one
     print(describe(lifter_dir, kind))
+    if o.preset == "paper":
+        check_paper_lifter(lifter_dir)
     rep = run_lift(Path(o.corpus), lifter_dir, out, narrow(LiftParams, o), stream=o.stream, kinect=o.kinect,
                    kinect_depth_m=o.kinect_depth_m, device=o.device, config=lift_run_config(cfg),
                    overwrite=o.overwrite, xy_from_2d=o.xy_from_2d, truth_dir=Path(o.truth) if o.truth else None,
