@@ -84,3 +84,29 @@ def test_cohen_and_per_worker():
     np.testing.assert_allclose(pw["pairwise_agreement"], [0.75, 0.75, 0.5])
     rep = agreement_report(item, worker, label, np.array([1, 2]), 2, 3, ["a", "b", "c"], ["w0", "w1", "w2"])
     assert set(rep["per_type"]) == {"a", "b", "c"} and rep["per_worker"]["w2"]["consensus_agreement"] == 0.5
+
+
+def test_against_maintained_libraries_on_random_panels():
+    """statsmodels' Fleiss kappa (a fixed number of raters) and the `krippendorff` package's nominal alpha (missing
+    ratings) as oracles on random panels; ours is kept for what they do not compute (per type, per worker, varying
+    panel sizes in kappa: docs/decisions/agreement-statistics.md)."""
+    import krippendorff
+    from statsmodels.stats.inter_rater import fleiss_kappa as sm_fleiss
+
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        k, raters = int(rng.integers(2, 5)), int(rng.integers(2, 8))
+        p = rng.dirichlet(np.ones(k) * 0.7, size=40)
+        counts = np.stack([rng.multinomial(raters, pi) for pi in p])
+        assert fleiss_kappa(counts) == pytest.approx(sm_fleiss(counts, method="fleiss"), abs=1e-12)
+        labels = np.stack([rng.choice(k, size=40, p=pi) for pi in rng.dirichlet(np.ones(k), size=6)]).astype(float)
+        labels[rng.random(labels.shape) < 0.3] = np.nan  # missing ratings
+        c = np.zeros((40, k))
+        for coder in labels:
+            for u, v in enumerate(coder):
+                if not np.isnan(v):
+                    c[u, int(v)] += 1
+        if (c.sum(1) >= 2).sum() < 2:
+            continue
+        want = krippendorff.alpha(reliability_data=labels, level_of_measurement="nominal")
+        assert krippendorff_alpha_nominal(c) == pytest.approx(want, abs=1e-12)
