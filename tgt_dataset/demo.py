@@ -121,9 +121,9 @@ def demo_steps(o: DemoOptions) -> list[tuple[str, list[str]]]:
         # FGD from the packaged extractor (the same in every workspace); the noise floor's training truth is the
         # demo corpus's true 3D (the packaged extractor's own training corpus is not shipped)
         # the paper's comparison systems, trained on the demo's lifted corpus and speech (docs/baselines.md;
-        # their full 100 / 50 epochs take ~10 min on 2 cores, the demo gives them 20)
-        ("train baseline", ["name=yoon2019"] + (["epochs=2", "encoder=tiny"] if tiny else ["epochs=20"])),
-        ("train baseline", ["name=gesticulator"] + (["epochs=2", "encoder=tiny"] if tiny else ["epochs=20"])),
+        # their full 100 / 50 epochs take ~10 min on 2 cores; the demo gives them 8, so they are undertrained)
+        ("train baseline", ["name=yoon2019"] + (["epochs=2", "encoder=tiny"] if tiny else ["epochs=8"])),
+        ("train baseline", ["name=gesticulator"] + (["epochs=2", "encoder=tiny"] if tiny else ["epochs=8"])),
         ("eval motion", [f"corpus={heldout}/corpus", f"audio_dir={heldout}/audio", "split=all",
                          f"max_segments={o.eval_segments}", f"noise_floor_corpus={synth}/corpus",
                          f"systems=[{','.join(EVAL_SYSTEMS)}]"] + paper),
