@@ -144,6 +144,17 @@ def votes_table(votes: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+def other_reason(value) -> str:
+    """A vote's own reason: the leaderboard writes it as a JSON string (`"..."`, `""` for none)."""
+    s = str(value or "").strip()
+    if len(s) >= 2 and s[0] == s[-1] == '"':
+        try:
+            s = str(json.loads(s))
+        except ValueError:
+            pass
+    return s.strip()
+
+
 def parse_reasons(value) -> list[str]:
     """A vote's JUICE reasons: a JSON list (or `{}` / empty for none)."""
     s = str(value or "").strip()
@@ -328,7 +339,7 @@ def reason_counts(battles: pd.DataFrame) -> dict:
             if winner is not None:
                 by_winner.setdefault(winner, {}).setdefault(x, 0)
                 by_winner[winner][x] += 1
-    other = int((battles["juiceOtherReason"].astype(str).str.strip() != "").sum())
+    other = int(sum(bool(other_reason(v)) for v in battles["juiceOtherReason"]))
     return {"overall": dict(sorted(overall.items(), key=lambda kv: (-kv[1], kv[0]))), "by_winner": by_winner,
             "other_reason_given": other, "votes_without_reason": int(sum(not parse_reasons(v)
                                                                          for v in battles["juiceOptions"]))}

@@ -239,3 +239,22 @@ def test_votes_of_a_system_against_itself_weigh_nothing_and_are_said(tmp_path, c
     res = B.analyze_battles(bt, 0, 42, "published", 0.05)
     want = oracle_elo(pd.read_csv(f))  # the published fit skips such a vote
     assert all(res["elo"][s]["elo"] == pytest.approx(want[s], abs=0.05) for s in want.index)
+
+
+def test_the_leaderboards_cell_forms(tmp_path):
+    """Ties with is_strong empty, reasons as `{}` / `[]` / a JSON list (also on ties), own reasons as JSON strings
+    (`"..."`, `""` for none): the forms of the leaderboard's files."""
+    f = tmp_path / "v.csv"
+    f.write_text("user,input_code,model_a,model_b,winner,is_strong,juiceOptions,juiceOtherReason\n"
+                 'u1,t1,A,B,model_a,True,"[""MotionSmoothness""]",\n'
+                 "u1,t2,B,C,tie,,{},\n"
+                 'u1,t3,C,A,model_b,False,"[""MotionOther""]","""Right is stiff, oddly."""\n'
+                 "u2,t3,A,C,tie,,[],\n"
+                 'u2,t4,B,A,model_b,True,"[""MotionOther""]",""""""\n'
+                 'u2,t5,C,B,tie,,"[""UnrealisticMotion""]",\n')
+    bt = B.read_battles(f)
+    assert bt["is_strong"].tolist() == [True, False, False, False, True, False]
+    rc = B.reason_counts(bt)
+    assert rc["overall"] == {"MotionOther": 2, "MotionSmoothness": 1, "UnrealisticMotion": 1}
+    assert rc["other_reason_given"] == 1 and rc["votes_without_reason"] == 2
+    assert B.other_reason(bt["juiceOtherReason"].iloc[2]) == "Right is stiff, oddly."
