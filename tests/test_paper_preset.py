@@ -13,7 +13,7 @@ import pytest
 from tgt_dataset.cli import compose_config, handler_of
 from tgt_dataset.errors import TgtError
 from tgt_dataset.presets import resolve
-from tgt_dataset.testing import LIBRARY_CORPUS, tiny_corpus
+from tgt_dataset.testing import LIBRARY_CORPUS, one_torch_thread, tiny_corpus
 
 TINY_LIFTER = ["hidden=64", "steps_per_epoch=20", "max_epochs=2", "patience=2", "val_poses=200", "stat_poses=1000",
                "threads=1"]
@@ -30,11 +30,9 @@ def run(command: str, overrides: list[str]) -> None:
 
 @pytest.fixture(scope="module", autouse=True)
 def one_thread():
-    import torch
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
+    """Tiny networks on a shared 2-core machine run several times faster on one thread."""
+    with one_torch_thread():
+        yield
 
 
 # -- the preset table --------------------------------------------------------------------------------------

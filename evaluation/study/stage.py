@@ -211,13 +211,18 @@ class StudyImportOptions(Common):
 
 
 def import_command(cfg: dict) -> None:
-    from .battles import is_battle_file
+    from .battles import BATTLE_COLUMNS, is_battle_file
     from .results import import_study
 
     o = build_params(StudyImportOptions, cfg, "study import")
     results = Path(o.results)
-    if results.is_file() and is_battle_file(results):
+    if not results.is_file():
+        raise InputError(results, "the results file is missing (an MTurk batch CSV, or a GENEA battle CSV)")
+    if is_battle_file(results):
         return import_battles(o, cfg, results)
+    if not Path(o.study).exists():
+        raise InputError(results, f"not a battle CSV (expected the columns {','.join(BATTLE_COLUMNS)}), and study "
+                         f"{o.study} does not exist: MTurk results need the `tgt study export` folder they answer")
     key = read_key(o.study)
     check_can_write(o.out, o.overwrite, {"study": o.study, "results": results})
     ratings, checks, workers, report, counts = import_study(results, key, o.filters)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from tgt_dataset.testing import tiny_corpus
+from tgt_dataset.testing import one_torch_thread, tiny_corpus
 from tgt_dataset.testing import tiny_lifter as train_tiny_lifter
 
 # one segment a speaker of smooth gesturing on the canonical skeleton, the three speakers of different sizes
@@ -17,11 +17,8 @@ MOTION = dict(motion="smooth", sizes=(0.9, 1.0, 1.1), stage="test_motion")
 @pytest.fixture(scope="session", autouse=True)
 def one_thread():
     """Tiny networks on a shared 2-core machine run several times faster on one thread."""
-    import torch
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
+    with one_torch_thread():
+        yield
 
 
 @pytest.fixture(scope="session")

@@ -258,3 +258,15 @@ def test_the_leaderboards_cell_forms(tmp_path):
     assert rc["overall"] == {"MotionOther": 2, "MotionSmoothness": 1, "UnrealisticMotion": 1}
     assert rc["other_reason_given"] == 1 and rc["votes_without_reason"] == 2
     assert B.other_reason(bt["juiceOtherReason"].iloc[2]) == "Right is stiff, oddly."
+
+
+def test_import_says_what_is_wrong_with_a_missing_or_partial_file(tmp_path):
+    run = [sys.executable, "-m", "tgt_dataset.cli", "study", "import"]
+    r = subprocess.run(run + [f"results={tmp_path / 'nope.csv'}", f"study={tmp_path / 'S'}"], capture_output=True,
+                       text=True)
+    assert r.returncode != 0 and "nope.csv: the results file is missing" in r.stderr
+    f = tmp_path / "half.csv"
+    f.write_text("user,model_a\nu1,A\n")
+    r = subprocess.run(run + [f"results={f}", f"study={tmp_path / 'S'}"], capture_output=True, text=True)
+    assert r.returncode != 0 and "half.csv: not a battle CSV (expected the columns user,input_code" in r.stderr
+    assert not (tmp_path / "S").exists()

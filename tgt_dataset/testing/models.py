@@ -4,6 +4,7 @@ lifter really trained in seconds. (The tiny random BERT is the text encoder's ow
 from __future__ import annotations
 
 import zlib
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -32,3 +33,16 @@ def tiny_lifter(corpus, val_fraction: float = 0.3, seed: int = 0, **params):
 
     train, val = split_clips(read_motion_corpus(corpus), val_fraction, seed)
     return train_lifter(train, val, TrainParams(**{**TINY_LIFTER, **params}), progress=False)
+
+
+@contextmanager
+def one_torch_thread():
+    """Torch on one thread for the block (tiny networks on a shared 2-core machine run several times faster so)."""
+    import torch
+
+    n = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(n)
